@@ -1,0 +1,3 @@
+from kicksim.cli import main
+
+raise SystemExit(main())

@@ -1,0 +1,70 @@
+"""The ``kicksim`` command line: parse, call one function, print.
+
+Subcommands live in :mod:`kicksim.commands` (one module each) and import heavy packages only when
+they run, so ``kicksim --help`` starts fast and never imports pybullet.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import pkgutil
+import sys
+
+from kicksim import __version__
+from kicksim.errors import RunError, UserError
+
+
+def _command_modules():
+    import kicksim.commands as pkg
+
+    mods = []
+    for m in sorted(pkgutil.iter_modules(pkg.__path__), key=lambda m: m.name):
+        if m.name.startswith("_"):
+            continue
+        mods.append(importlib.import_module(f"kicksim.commands.{m.name}"))
+    order = {"run": 0, "validate": 1, "summarize": 2, "export": 3, "list": 4}
+    return sorted(mods, key=lambda mod: (order.get(mod.NAME, 10), mod.NAME))
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message):  # argparse's own errors: usage + exit 2, as ours
+        self.print_usage(sys.stderr)
+        self.exit(2, f"{self.prog}: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="kicksim",
+        description="Monte Carlo experiments for robot-soccer kicking under uncertainty.",
+    )
+    parser.add_argument("--version", action="version", version=f"kicksim {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for mod in _command_modules():
+        p = sub.add_parser(mod.NAME, help=mod.HELP, description=getattr(mod, "DESCRIPTION", mod.HELP))
+        mod.add_arguments(p)
+        p.set_defaults(_run=mod.run)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if not getattr(args, "_run", None):
+        parser.print_help()
+        return 2
+    try:
+        return int(args._run(args) or 0)
+    except UserError as e:
+        print(f"kicksim {args.command}: error: {e}", file=sys.stderr)
+        return e.exit_code
+    except RunError as e:
+        print(f"kicksim {args.command}: {e}", file=sys.stderr)
+        return e.exit_code
+    except KeyboardInterrupt:
+        print(f"kicksim {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

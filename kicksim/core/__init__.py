@@ -1,0 +1,1 @@
+"""Pure core: geometry, field, statistics. Imports no physics engine."""

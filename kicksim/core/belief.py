@@ -1,0 +1,43 @@
+"""What a robot believes: the observation types strategies decide on (never the truth)."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from kicksim.core.geometry import Pose2D
+
+
+@dataclass(frozen=True)
+class PoseBelief:
+    """A pose estimate with its 3x3 covariance over (x [m], y [m], theta [rad])."""
+
+    x: float
+    y: float
+    theta: float
+    cov: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
+
+    @property
+    def pose(self) -> Pose2D:
+        return Pose2D(self.x, self.y, self.theta)
+
+    @property
+    def sigma_theta(self) -> float:
+        """Standard deviation of the heading estimate (rad): r_theta_sigma of Algorithm 1."""
+        return math.sqrt(max(0.0, float(self.cov[2, 2])))
+
+    @property
+    def sigma_xy(self) -> float:
+        """Root of the mean position variance (m)."""
+        return math.sqrt(max(0.0, 0.5 * float(self.cov[0, 0] + self.cov[1, 1])))
+
+
+@dataclass(frozen=True)
+class OpponentEstimate:
+    """A remembered opponent: field position and when it was last seen (s, episode time)."""
+
+    x: float
+    y: float
+    seen_at_s: float

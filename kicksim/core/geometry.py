@@ -1,0 +1,64 @@
+"""Planar geometry in the field frame (origin at the centre, x to the opponent goal, y left).
+
+SI units: metres and radians.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+
+def wrap_angle(a):
+    """Wrap an angle (float, or array of angles) to [-pi, pi)."""
+    if np.ndim(a) == 0:
+        return (float(a) + math.pi) % (2.0 * math.pi) - math.pi
+    return (np.asarray(a, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def angle_diff(a, b):
+    """Smallest signed difference a - b, wrapped to [-pi, pi)."""
+    return wrap_angle(a - b)
+
+
+@dataclass(frozen=True)
+class Pose2D:
+    """A pose in the plane: position (m) and heading (rad)."""
+
+    x: float
+    y: float
+    theta: float
+
+    def as_array(self) -> np.ndarray:
+        return np.array([self.x, self.y, self.theta])
+
+    def to_world(self, px: float, py: float) -> tuple[float, float]:
+        """Point given in this pose's frame, expressed in the world frame."""
+        c, s = math.cos(self.theta), math.sin(self.theta)
+        return self.x + c * px - s * py, self.y + s * px + c * py
+
+    def to_local(self, wx: float, wy: float) -> tuple[float, float]:
+        """World point expressed in this pose's frame."""
+        dx, dy = wx - self.x, wy - self.y
+        c, s = math.cos(self.theta), math.sin(self.theta)
+        return c * dx + s * dy, -s * dx + c * dy
+
+    def bearing_to(self, wx: float, wy: float) -> float:
+        """Bearing (rad, relative to the heading) of a world point."""
+        return wrap_angle(math.atan2(wy - self.y, wx - self.x) - self.theta)
+
+
+def polar_point(x: float, y: float, heading: float, distance: float) -> tuple[float, float]:
+    """The point ``distance`` from (x, y) along world heading ``heading``."""
+    return x + distance * math.cos(heading), y + distance * math.sin(heading)
+
+
+def point_segment_distance(px, py, ax, ay, bx, by) -> float:
+    """Distance from point P to segment AB."""
+    abx, aby = bx - ax, by - ay
+    denom = abx * abx + aby * aby
+    t = 0.0 if denom == 0.0 else max(0.0, min(1.0, ((px - ax) * abx + (py - ay) * aby) / denom))
+    cx, cy = ax + t * abx, ay + t * aby
+    return math.hypot(px - cx, py - cy)

@@ -1,0 +1,1 @@
+"""The experiment engine: config schema and validation, sweeps, seeding, runner, store, stats."""

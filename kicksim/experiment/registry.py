@@ -1,0 +1,46 @@
+"""Registry of experiment kinds and CLI commands, discovered lazily.
+
+A kind is a module ``kicksim/kinds/<name>.py`` that defines ``KIND`` (an
+:class:`~kicksim.experiment.schema.ExperimentKind`). Its module imports only the schema; the trial
+function is a ``"module:function"`` string, imported in the worker that runs it. Listing kinds
+therefore never imports pybullet.
+"""
+
+from __future__ import annotations
+
+import importlib
+import pkgutil
+from typing import Any
+
+from kicksim.errors import ConfigError
+from kicksim.experiment.schema import ExperimentKind, did_you_mean
+
+
+def kind_names() -> list[str]:
+    import kicksim.kinds as pkg
+
+    return sorted(m.name for m in pkgutil.iter_modules(pkg.__path__) if not m.name.startswith("_"))
+
+
+def get_kind(name: str, *, source: str | None = None) -> ExperimentKind:
+    names = kind_names()
+    if name not in names:
+        raise ConfigError(
+            f"unknown experiment kind {name!r}{did_you_mean(name, names)}; known: {', '.join(names)}",
+            source=source,
+            key="experiment.kind",
+        )
+    mod = importlib.import_module(f"kicksim.kinds.{name}")
+    kind = mod.KIND
+    if kind.name != name:
+        raise RuntimeError(f"kicksim.kinds.{name} registers KIND named {kind.name!r}")
+    return kind
+
+
+def resolve(ref: str) -> Any:
+    """Import ``"package.module:attribute"``."""
+    module, _, attr = ref.partition(":")
+    obj = importlib.import_module(module)
+    for part in attr.split("."):
+        obj = getattr(obj, part)
+    return obj

@@ -1,0 +1,239 @@
+"""Declarative config schemas: every key typed, bounded, documented, with its unit in its name.
+
+A kind declares its config sections with :class:`Section` and :class:`Param`; the engine validates
+files and ``--set`` overrides against them and fills in defaults. Validation errors name the file,
+the dotted key and what was expected, and suggest the nearest known key for a typo.
+"""
+
+from __future__ import annotations
+
+import difflib
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+from kicksim.errors import ConfigError
+
+_TYPES = ("float", "int", "bool", "str", "list[float]", "list[int]", "list[str]")
+
+
+@dataclass(frozen=True)
+class Param:
+    """One config value.
+
+    ``type`` is one of float, int, bool, str, list[float], list[int], list[str]. ``min``/``max``
+    bound numbers (and every element of a list); ``choices`` restricts strings; ``unit`` is
+    documentation and must agree with the key's suffix (``_m``, ``_s``, ``_deg`` ...).
+    ``default=REQUIRED`` makes the key mandatory. ``nullable`` allows the TOML-less value None
+    (only through defaults: TOML has no null).
+    """
+
+    type: str
+    default: Any
+    doc: str = ""
+    unit: str = ""
+    min: float | None = None
+    max: float | None = None
+    choices: tuple[str, ...] | None = None
+    min_exclusive: bool = False
+    min_len: int = 0
+    nullable: bool = False
+
+    def __post_init__(self):
+        if self.type not in _TYPES:
+            raise TypeError(f"unknown Param type {self.type!r}")
+
+    def expected(self) -> str:
+        parts = [self.type]
+        if self.choices:
+            parts = ["one of " + ", ".join(repr(c) for c in self.choices)]
+        if self.min is not None or self.max is not None:
+            lo = "-inf" if self.min is None else f"{self.min:g}"
+            hi = "inf" if self.max is None else f"{self.max:g}"
+            lb = "(" if self.min_exclusive else "["
+            parts.append(f"in {lb}{lo}, {hi}]")
+        if self.unit:
+            parts.append(f"({self.unit})")
+        return " ".join(parts)
+
+    def validate(self, value: Any, *, key: str, source: str) -> Any:
+        """Return the value converted to its canonical Python type, or raise ConfigError."""
+        if value is None and self.nullable:
+            return None
+        t = self.type
+        if t.startswith("list["):
+            if not isinstance(value, list | tuple):
+                raise ConfigError(
+                    f"expected a list of {t[5:-1]}, got {_describe(value)}", source=source, key=key
+                )
+            if len(value) < self.min_len:
+                raise ConfigError(
+                    f"expected at least {self.min_len} element(s), got {len(value)}",
+                    source=source,
+                    key=key,
+                )
+            elem = Param(
+                t[5:-1], None, min=self.min, max=self.max, choices=self.choices,
+                min_exclusive=self.min_exclusive, unit=self.unit,
+            )
+            return [elem.validate(v, key=f"{key}[{i}]", source=source) for i, v in enumerate(value)]
+        if t == "bool":
+            if not isinstance(value, bool):
+                raise ConfigError(f"expected true or false, got {_describe(value)}", source=source, key=key)
+            return value
+        if t == "str":
+            if not isinstance(value, str):
+                raise ConfigError(f"expected a string, got {_describe(value)}", source=source, key=key)
+            if self.choices and value not in self.choices:
+                hint = _did_you_mean(value, self.choices)
+                raise ConfigError(
+                    f"expected {self.expected()}, got {value!r}{hint}", source=source, key=key
+                )
+            return value
+        # numbers
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(f"expected {self.expected()}, got {_describe(value)}", source=source, key=key)
+        if t == "int":
+            if isinstance(value, float):
+                if not value.is_integer():
+                    raise ConfigError(f"expected an integer, got {value!r}", source=source, key=key)
+                value = int(value)
+        else:
+            value = float(value)
+            if not math.isfinite(value):
+                raise ConfigError(f"expected a finite number, got {value!r}", source=source, key=key)
+        too_low = self.min is not None and (
+            value <= self.min if self.min_exclusive else value < self.min
+        )
+        too_high = self.max is not None and value > self.max
+        if too_low or too_high:
+            raise ConfigError(f"expected {self.expected()}, got {value!r}", source=source, key=key)
+        return value
+
+
+REQUIRED = object()
+"""Marker default for a key that must be given."""
+
+
+@dataclass(frozen=True)
+class Section:
+    """A table of keys: Params and nested Sections."""
+
+    entries: dict[str, Param | Section]
+    doc: str = ""
+
+    def defaults(self) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for k, e in self.entries.items():
+            if isinstance(e, Section):
+                out[k] = e.defaults()
+            elif e.default is not REQUIRED:
+                out[k] = _copy(e.default)
+        return out
+
+    def lookup(self, dotted: list[str]) -> Param | Section | None:
+        node: Param | Section = self
+        for part in dotted:
+            if not isinstance(node, Section) or part not in node.entries:
+                return None
+            node = node.entries[part]
+        return node
+
+    def validate(self, data: Any, *, prefix: str, source: str, sources: dict[str, str] | None = None,
+                 fill_defaults: bool = True) -> dict[str, Any]:
+        """Validate a (partial) table; return it with defaults filled in.
+
+        ``sources`` maps dotted keys to the file that set them, so an error names the right file.
+        """
+        if not isinstance(data, dict):
+            raise ConfigError(f"expected a table, got {_describe(data)}", source=source, key=prefix or None)
+        out: dict[str, Any] = {}
+        for k, v in data.items():
+            key = f"{prefix}.{k}" if prefix else k
+            src = (sources or {}).get(key, source)
+            entry = self.entries.get(k)
+            if entry is None:
+                hint = _did_you_mean(k, self.entries)
+                known = ", ".join(sorted(self.entries)) or "(none)"
+                raise ConfigError(f"unknown key{hint}; known keys here: {known}", source=src, key=key)
+            if isinstance(entry, Section):
+                out[k] = entry.validate(v, prefix=key, source=src, sources=sources,
+                                        fill_defaults=fill_defaults)
+            else:
+                out[k] = entry.validate(v, key=key, source=src)
+        if fill_defaults:
+            for k, e in self.entries.items():
+                if k in out:
+                    continue
+                key = f"{prefix}.{k}" if prefix else k
+                if isinstance(e, Section):
+                    out[k] = e.validate({}, prefix=key, source=source, sources=sources)
+                elif e.default is REQUIRED:
+                    raise ConfigError(f"missing required key (expected {e.expected()})", source=source, key=key)
+                else:
+                    out[k] = _copy(e.default)
+        return out
+
+    def describe(self, prefix: str = "") -> list[tuple[str, str, str, str, str]]:
+        """Rows of (dotted key, type, unit, default, doc) for listings."""
+        rows = []
+        for k, e in self.entries.items():
+            key = f"{prefix}.{k}" if prefix else k
+            if isinstance(e, Section):
+                rows.extend(e.describe(key))
+            else:
+                d = "(required)" if e.default is REQUIRED else repr(e.default)
+                rows.append((key, e.expected(), e.unit, d, e.doc))
+        return rows
+
+
+def _copy(v):
+    return list(v) if isinstance(v, list) else v
+
+
+def _describe(v: Any) -> str:
+    if isinstance(v, bool):
+        return f"boolean {v!r}"
+    if isinstance(v, dict):
+        return "a table"
+    if isinstance(v, list | tuple):
+        return "a list"
+    return f"{type(v).__name__} {v!r}"
+
+
+def _did_you_mean(word: str, options) -> str:
+    close = difflib.get_close_matches(word, list(options), n=1, cutoff=0.6)
+    return f" (did you mean '{close[0]}'?)" if close else ""
+
+
+def did_you_mean(word: str, options) -> str:
+    """' (did you mean 'x'?)' or ''; for messages outside schemas."""
+    return _did_you_mean(word, options)
+
+
+@dataclass(frozen=True)
+class Metric:
+    """An output column of a kind, for summaries: ``kind`` is 'rate' (bool) or 'mean' (number)."""
+
+    kind: str
+    doc: str = ""
+    unit: str = ""
+
+
+@dataclass
+class ExperimentKind:
+    """What a kind registers: its config sections, its trial function and its outputs.
+
+    ``trial`` and ``worker_init`` are lazy ``"module:function"`` references so that listing kinds
+    imports nothing heavy. ``run_trial(params, streams, state) -> dict`` gets the resolved params of
+    the kind's sections (with the condition's sweep values applied), the trial's named random
+    streams, and whatever ``worker_init(params)`` returned once in this worker process (or None).
+    """
+
+    name: str
+    description: str
+    sections: dict[str, Section]
+    trial: str
+    worker_init: str | None = None
+    metrics: dict[str, Metric] = field(default_factory=dict)
+    paired_default: tuple[str, ...] = ()

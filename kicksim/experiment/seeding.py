@@ -1,0 +1,87 @@
+"""Seeding: one root seed, a SeedSequence per trial, named streams.
+
+Trial ``i`` of a condition gets ``SeedSequence(root, spawn_key=(*condition_words, i))``, where
+``condition_words`` come from a SHA-256 of the condition's stable key (its canonical JSON, not its
+position in the sweep). Each named stream (world, sensors, kick, strategy, ...) is a further spawn
+key word derived from the stream's name, so adding a stream never shifts another. Generators are
+created lazily: a trial pays only for the streams it draws from.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+from typing import Any
+
+import numpy as np
+
+STANDARD_STREAMS = ("world", "sensors", "kick", "strategy")
+
+
+def canonical_json(obj: Any) -> str:
+    """Deterministic JSON: sorted keys, no spaces, floats as repr."""
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), default=str)
+
+
+def key_words(text: str, n: int = 4) -> tuple[int, ...]:
+    """``n`` 32-bit words from SHA-256 of ``text``: a stable integer key."""
+    digest = hashlib.sha256(text.encode("utf-8")).digest()
+    return tuple(int.from_bytes(digest[4 * k : 4 * k + 4], "little") for k in range(n))
+
+
+def condition_key(condition: dict[str, Any]) -> str:
+    """The stable key of a condition (its sweep values), used for seeds and for resume."""
+    return canonical_json(condition)
+
+
+class Streams:
+    """The named random generators of one trial.
+
+    ``streams.world``, ``streams.sensors``, ``streams.kick``, ``streams.strategy`` or
+    ``streams["any_name"]``; each is a ``numpy.random.Generator`` (PCG64) of its own.
+    """
+
+    __slots__ = ("_root", "_key", "_cache")
+
+    def __init__(self, root_seed: int, trial_key: tuple[int, ...]):
+        self._root = int(root_seed)
+        self._key = tuple(trial_key)
+        self._cache: dict[str, np.random.Generator] = {}
+
+    def __getitem__(self, name: str) -> np.random.Generator:
+        g = self._cache.get(name)
+        if g is None:
+            ss = np.random.SeedSequence(self._root, spawn_key=self._key + key_words(name, 2))
+            g = np.random.Generator(np.random.PCG64(ss))
+            self._cache[name] = g
+        return g
+
+    @property
+    def world(self) -> np.random.Generator:
+        return self["world"]
+
+    @property
+    def sensors(self) -> np.random.Generator:
+        return self["sensors"]
+
+    @property
+    def kick(self) -> np.random.Generator:
+        return self["kick"]
+
+    @property
+    def strategy(self) -> np.random.Generator:
+        return self["strategy"]
+
+    def seed_sequence(self, name: str) -> np.random.SeedSequence:
+        """The SeedSequence behind a stream, for libraries that take one."""
+        return np.random.SeedSequence(self._root, spawn_key=self._key + key_words(name, 2))
+
+
+def trial_streams(root_seed: int, seed_condition_key: str, trial: int) -> Streams:
+    """Streams of trial ``trial`` of the condition whose seed key is ``seed_condition_key``."""
+    return Streams(root_seed, key_words(seed_condition_key) + (int(trial),))
+
+
+def streams_for(seed: int, label: str = "standalone") -> Streams:
+    """Streams for a one-off run outside the engine (a CLI command given ``--seed``)."""
+    return trial_streams(seed, label, 0)

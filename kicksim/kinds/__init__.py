@@ -1,0 +1,1 @@
+"""Experiment kinds: one module each, defining ``KIND``. Keep these modules light (no pybullet)."""

@@ -1,0 +1,42 @@
+"""Where kicksim finds its shared config files (surfaces, calibrations, noise levels, ...).
+
+``KICKSIM_CONFIG_DIR`` overrides; otherwise the ``configs/`` folder of the checkout kicksim was
+installed from (editable install, as ``make run`` does).
+"""
+
+from __future__ import annotations
+
+import os
+import tomllib
+from pathlib import Path
+
+from kicksim.errors import ConfigError
+
+REPO_ROOT = Path(__file__).resolve().parents[1]
+
+
+def config_dir() -> Path:
+    env = os.environ.get("KICKSIM_CONFIG_DIR")
+    return Path(env) if env else REPO_ROOT / "configs"
+
+
+def preset_path(category: str, name: str) -> Path:
+    return config_dir() / category / f"{name}.toml"
+
+
+def preset_names(category: str) -> list[str]:
+    d = config_dir() / category
+    return sorted(p.stem for p in d.glob("*.toml")) if d.is_dir() else []
+
+
+def load_preset(category: str, name: str) -> dict:
+    """Load ``configs/<category>/<name>.toml``; a missing preset is a ConfigError listing the known."""
+    path = preset_path(category, name)
+    if not path.is_file():
+        known = ", ".join(preset_names(category)) or "(none)"
+        raise ConfigError(f"no {category} preset named {name!r} (known: {known})", source=str(path))
+    try:
+        with path.open("rb") as f:
+            return tomllib.load(f)
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"not valid TOML: {e}", source=str(path)) from None
