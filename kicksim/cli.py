@@ -41,7 +41,9 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"kicksim {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
     for mod in _command_modules():
-        p = sub.add_parser(mod.NAME, help=mod.HELP, description=getattr(mod, "DESCRIPTION", mod.HELP))
+        help_text = mod.HELP.replace("%", "%%")  # argparse formats help with %
+        desc = getattr(mod, "DESCRIPTION", mod.HELP).replace("%", "%%")
+        p = sub.add_parser(mod.NAME, help=help_text, description=desc)
         mod.add_arguments(p)
         p.set_defaults(_run=mod.run)
     return parser
@@ -61,8 +63,9 @@ def main(argv: list[str] | None = None) -> int:
     except RunError as e:
         print(f"kicksim {args.command}: {e}", file=sys.stderr)
         return e.exit_code
-    except KeyboardInterrupt:
-        print(f"kicksim {args.command}: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as e:
+        detail = f": {e}" if str(e) else ""
+        print(f"kicksim {args.command}: interrupted{detail}", file=sys.stderr)
         return 130
 
 

@@ -1,0 +1,25 @@
+"""kicksim summarize: statistics of a stored run."""
+
+from __future__ import annotations
+
+NAME = "summarize"
+HELP = "per-condition rates and means with 95% intervals (and paired differences) of a run"
+
+
+def add_arguments(p) -> None:
+    p.add_argument("run_dir", metavar="RUN_DIR", help="a run directory (results/<experiment>/<run-id>)")
+    p.add_argument("--json", action="store_true", help="print the summary as JSON records")
+
+
+def run(args) -> int:
+    from kicksim.experiment.summary import format_summary, summarize_run
+
+    summary, paired = summarize_run(args.run_dir)
+    if args.json:
+        import json
+
+        out = {"summary": summary.to_dict(orient="records"), "paired": paired.to_dict(orient="records")}
+        print(json.dumps(out, indent=2, default=str))
+    else:
+        print(format_summary(summary, paired))
+    return 0

@@ -1,0 +1,353 @@
+"""Experiment config files: TOML with includes, ``--set`` overrides, and full validation.
+
+An experiment file has the engine's ``[experiment]`` table, an optional ``[sweep]`` (Cartesian
+product of values for dotted keys of the kind's sections), an optional ``[stop]`` (sequential
+stopping), and the kind's own sections. ``include = ["path.toml", ...]`` (relative to the file that
+names it) merges shared parameter files first; the including file overrides them. Every error is a
+:class:`~kicksim.errors.ConfigError` naming the file, the dotted key and what was expected.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import itertools
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from kicksim.errors import ConfigError
+from kicksim.experiment.registry import get_kind
+from kicksim.experiment.schema import REQUIRED, ExperimentKind, Param, Section, did_you_mean
+from kicksim.experiment.seeding import canonical_json
+
+ENGINE_SECTION = Section(
+    {
+        "kind": Param("str", REQUIRED, "experiment kind (see `kicksim list`)"),
+        "name": Param("str", "", "results go to results/<name>/; default: the file's name"),
+        "description": Param("str", "", "free text, kept in the manifest"),
+        "trials": Param("int", 100, "trials per condition (minimum per condition with [stop])", min=1),
+        "seed": Param("int", 2010, "root seed of the run", min=0),
+        "chunk_size": Param(
+            "int", 0, "trials per chunk (0: automatic); results do not depend on it", min=0
+        ),
+        "paired": Param("bool", False, "common random numbers across the paired axes"),
+        "paired_axes": Param(
+            "list[str]", [], "sweep keys that share trial seeds; default: keys naming a strategy"
+        ),
+        "max_failure_rate": Param(
+            "float", 0.05, "stop the run when more than this share of trials fail", min=0.0, max=1.0
+        ),
+    },
+    doc="the engine: kind, trials, seed, chunking, pairing",
+)
+
+STOP_SECTION = Section(
+    {
+        "metric": Param("str", REQUIRED, "result column whose interval decides stopping"),
+        "ci_halfwidth": Param("float", REQUIRED, "stop a condition when its 95% interval half-width is at most this", min=0.0, min_exclusive=True),
+        "max_trials": Param("int", REQUIRED, "never run more trials per condition than this", min=1),
+    },
+    doc="optional sequential stopping, checked after each round of chunks",
+)
+
+ENGINE_KEYS = ("include", "experiment", "sweep", "stop")
+
+
+@dataclass(frozen=True)
+class Condition:
+    """One point of the sweep: its values, stable key, seed key and the kind params it runs with."""
+
+    id: int
+    values: dict[str, Any]
+    key: str
+    seed_key: str
+    params: dict[str, Any]
+
+
+@dataclass
+class ExperimentConfig:
+    """A validated experiment: what ``kicksim run`` executes."""
+
+    source: str
+    kind: ExperimentKind
+    resolved: dict[str, Any]
+    conditions: list[Condition] = field(default_factory=list)
+    overrides: list[str] = field(default_factory=list)
+
+    @property
+    def engine(self) -> dict[str, Any]:
+        return self.resolved["experiment"]
+
+    @property
+    def stop(self) -> dict[str, Any] | None:
+        return self.resolved.get("stop")
+
+    @property
+    def name(self) -> str:
+        return self.engine["name"]
+
+    @property
+    def config_hash(self) -> str:
+        return config_hash(self.resolved)
+
+    @property
+    def sweep_keys(self) -> list[str]:
+        return list(self.resolved.get("sweep", {}))
+
+
+def config_hash(resolved: dict[str, Any]) -> str:
+    return hashlib.sha256(canonical_json(resolved).encode()).hexdigest()[:16]
+
+
+# ---------------------------------------------------------------- loading with includes
+
+
+def _read_toml(path: Path, *, named_by: str | None) -> dict[str, Any]:
+    if not path.is_file():
+        where = f"included from {named_by}" if named_by else "experiment file"
+        raise ConfigError(f"file not found ({where})", source=str(path), key="include" if named_by else None)
+    try:
+        with path.open("rb") as f:
+            return tomllib.load(f)
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"not valid TOML: {e}", source=str(path)) from None
+    except UnicodeDecodeError:
+        raise ConfigError("not a UTF-8 text file", source=str(path)) from None
+
+
+def _merge(base: dict, over: dict, sources: dict[str, str], source: str, prefix: str = "") -> None:
+    for k, v in over.items():
+        key = f"{prefix}.{k}" if prefix else k
+        if isinstance(v, dict) and isinstance(base.get(k), dict) and k != "sweep":
+            _merge(base[k], v, sources, source, key)
+        else:
+            base[k] = copy.deepcopy(v)
+            _mark(v, key, sources, source)
+
+
+def _mark(v: Any, key: str, sources: dict[str, str], source: str) -> None:
+    sources[key] = source
+    if isinstance(v, dict):
+        for k2, v2 in v.items():
+            _mark(v2, f"{key}.{k2}", sources, source)
+
+
+def load_merged(path: str | Path, _stack: tuple[Path, ...] = (), _named_by: str | None = None):
+    """Read a TOML file and its includes; return (merged dict, key -> source file)."""
+    path = Path(path)
+    real = path.resolve()
+    if real in _stack:
+        chain = " -> ".join(str(p) for p in (*_stack, real))
+        raise ConfigError(f"include cycle: {chain}", source=_named_by, key="include")
+    data = _read_toml(path, named_by=_named_by)
+    includes = data.pop("include", [])
+    if isinstance(includes, str):
+        includes = [includes]
+    if not isinstance(includes, list) or not all(isinstance(i, str) for i in includes):
+        raise ConfigError("expected a list of file paths", source=str(path), key="include")
+    merged: dict[str, Any] = {}
+    sources: dict[str, str] = {}
+    for inc in includes:
+        inc_path = (path.parent / inc) if not Path(inc).is_absolute() else Path(inc)
+        sub, sub_sources = load_merged(inc_path, (*_stack, real), str(path))
+        _merge(merged, sub, sources, "")
+        sources.update(sub_sources)
+    _merge(merged, data, sources, str(path))
+    return merged, sources
+
+
+def parse_override(text: str) -> tuple[str, Any]:
+    """``a.b.c=value``: value is read as a TOML value (number, bool, string, list), else a string."""
+    key, sep, raw = text.partition("=")
+    key = key.strip()
+    if not sep or not key or any(not part for part in key.split(".")):
+        raise ConfigError(f"expected KEY=VALUE with a dotted key, got {text!r}", source="--set")
+    raw = raw.strip()
+    try:
+        value = tomllib.loads(f"v = {raw}")["v"]
+    except tomllib.TOMLDecodeError:
+        value = raw
+    return key, value
+
+
+def apply_overrides(data: dict, sources: dict[str, str], overrides: list[str]) -> None:
+    for text in overrides:
+        key, value = parse_override(text)
+        parts = key.split(".")
+        node = data
+        for i, part in enumerate(parts[:-1]):
+            nxt = node.setdefault(part, {})
+            if not isinstance(nxt, dict):
+                raise ConfigError(
+                    f"'{'.'.join(parts[: i + 1])}' is a value, not a table", source="--set", key=key
+                )
+            node = nxt
+        node[parts[-1]] = value
+        sources[key] = "--set"
+
+
+# ---------------------------------------------------------------- validation
+
+
+def _sweep_axes(sweep: Any, kind: ExperimentKind, sources: dict[str, str], default_src: str):
+    if not isinstance(sweep, dict):
+        raise ConfigError("expected a table of dotted keys to lists of values", source=default_src, key="sweep")
+    axes: dict[str, list[Any]] = {}
+    for key, values in sweep.items():
+        src = sources.get(f"sweep.{key}", default_src)
+        full = f"sweep.{key}"
+        parts = key.split(".")
+        section = kind.sections.get(parts[0])
+        entry = section.lookup(parts[1:]) if section is not None and len(parts) > 1 else None
+        if not isinstance(entry, Param):
+            known = [
+                f"{s}.{row[0]}" for s, sec in kind.sections.items() for row in sec.describe()
+            ]
+            raise ConfigError(
+                f"not a parameter of kind '{kind.name}'{did_you_mean(key, known)}",
+                source=src, key=full,
+            )
+        if not isinstance(values, list) or not values:
+            raise ConfigError("expected a non-empty list of values to sweep", source=src, key=full)
+        checked = [entry.validate(v, key=f"{full}[{i}]", source=src) for i, v in enumerate(values)]
+        if len({canonical_json(v) for v in checked}) != len(checked):
+            raise ConfigError("the list repeats a value", source=src, key=full)
+        axes[key] = checked
+    return axes
+
+
+def validate_config(
+    data: dict[str, Any], sources: dict[str, str], source: str
+) -> ExperimentConfig:
+    """Validate a merged config dict and expand its sweep into conditions."""
+    exp_raw = data.get("experiment")
+    if exp_raw is None:
+        raise ConfigError("missing the [experiment] table (with at least kind = ...)", source=source, key="experiment")
+    if not isinstance(exp_raw, dict):
+        raise ConfigError("expected a table", source=source, key="experiment")
+    if "kind" in exp_raw and not isinstance(exp_raw["kind"], str):
+        raise ConfigError("expected a string naming the kind", source=sources.get("experiment.kind", source), key="experiment.kind")
+    if "kind" not in exp_raw:
+        raise ConfigError("missing required key (the experiment kind, see `kicksim list`)", source=source, key="experiment.kind")
+    kind = get_kind(exp_raw["kind"], source=sources.get("experiment.kind", source))
+
+    allowed = list(ENGINE_KEYS) + list(kind.sections)
+    for k in data:
+        if k not in allowed:
+            raise ConfigError(
+                f"unknown table for kind '{kind.name}'{did_you_mean(k, allowed)}; known: {', '.join(allowed)}",
+                source=sources.get(k, source), key=k,
+            )
+
+    resolved: dict[str, Any] = {}
+    resolved["experiment"] = ENGINE_SECTION.validate(exp_raw, prefix="experiment", source=source, sources=sources)
+    if not resolved["experiment"]["name"]:
+        resolved["experiment"]["name"] = Path(source).stem if source else kind.name
+    for name, section in kind.sections.items():
+        resolved[name] = section.validate(data.get(name, {}), prefix=name, source=source, sources=sources)
+    axes = _sweep_axes(data.get("sweep", {}), kind, sources, source)
+    resolved["sweep"] = axes
+    if "stop" in data:
+        resolved["stop"] = STOP_SECTION.validate(data["stop"], prefix="stop", source=source, sources=sources)
+        metric = resolved["stop"]["metric"]
+        if kind.metrics and metric not in kind.metrics:
+            raise ConfigError(
+                f"unknown metric of kind '{kind.name}'{did_you_mean(metric, kind.metrics)}; "
+                f"metrics: {', '.join(kind.metrics)}",
+                source=sources.get("stop.metric", source), key="stop.metric",
+            )
+        if resolved["stop"]["max_trials"] < resolved["experiment"]["trials"]:
+            raise ConfigError(
+                f"expected at least experiment.trials ({resolved['experiment']['trials']})",
+                source=sources.get("stop.max_trials", source), key="stop.max_trials",
+            )
+
+    paired_axes = resolved["experiment"]["paired_axes"]
+    for i, ax in enumerate(paired_axes):
+        if ax not in axes:
+            raise ConfigError(
+                f"not a sweep key{did_you_mean(ax, list(axes))}; sweep keys: {', '.join(axes) or '(none)'}",
+                source=sources.get("experiment.paired_axes", source), key=f"experiment.paired_axes[{i}]",
+            )
+    if resolved["experiment"]["paired"] and not paired_axes:
+        paired_axes = [k for k in axes if "strategy" in k or k in kind.paired_default]
+        if not paired_axes:
+            raise ConfigError(
+                "paired = true needs paired_axes (no sweep key names a strategy)",
+                source=sources.get("experiment.paired", source), key="experiment.paired_axes",
+            )
+        resolved["experiment"]["paired_axes"] = paired_axes
+    if not resolved["experiment"]["paired"]:
+        paired_axes = []
+
+    cfg = ExperimentConfig(source=source, kind=kind, resolved=resolved)
+    cfg.conditions = expand_conditions(resolved, kind, paired_axes)
+    return cfg
+
+
+def expand_conditions(resolved: dict, kind: ExperimentKind, paired_axes: list[str]) -> list[Condition]:
+    axes = resolved["sweep"]
+    keys = list(axes)
+    out = []
+    for cid, combo in enumerate(itertools.product(*(axes[k] for k in keys))):
+        values = dict(zip(keys, combo, strict=True))
+        params = {name: copy.deepcopy(resolved[name]) for name in kind.sections}
+        for k, v in values.items():
+            parts = k.split(".")
+            node = params[parts[0]]
+            for p in parts[1:-1]:
+                node = node[p]
+            node[parts[-1]] = v
+        seed_values = {k: v for k, v in values.items() if k not in paired_axes}
+        out.append(
+            Condition(
+                id=cid,
+                values=values,
+                key=canonical_json(values),
+                seed_key=canonical_json({"kind": kind.name, "condition": seed_values}),
+                params=params,
+            )
+        )
+    return out
+
+
+def load_experiment(
+    path: str | Path, overrides: list[str] | None = None, *, trials: int | None = None,
+    seed: int | None = None, chunk_size: int | None = None,
+) -> ExperimentConfig:
+    """Load, merge, override and validate an experiment file. Raises ConfigError."""
+    data, sources = load_merged(path)
+    extra = list(overrides or [])
+    if trials is not None:
+        extra.append(f"experiment.trials={trials}")
+    if seed is not None:
+        extra.append(f"experiment.seed={seed}")
+    if chunk_size is not None:
+        extra.append(f"experiment.chunk_size={chunk_size}")
+    apply_overrides(data, sources, extra)
+    cfg = validate_config(data, sources, str(path))
+    cfg.overrides = extra
+    return cfg
+
+
+def config_from_resolved(resolved: dict[str, Any], source: str) -> ExperimentConfig:
+    """Rebuild an ExperimentConfig from a manifest's stored resolved config."""
+    data = copy.deepcopy(resolved)
+    if not data.get("stop"):
+        data.pop("stop", None)
+    return validate_config(data, {}, source)
+
+
+def diff_keys(a: dict, b: dict, prefix: str = "") -> list[str]:
+    """Dotted keys whose values differ between two resolved configs."""
+    out = []
+    for k in sorted(set(a) | set(b)):
+        key = f"{prefix}.{k}" if prefix else k
+        va, vb = a.get(k), b.get(k)
+        if isinstance(va, dict) and isinstance(vb, dict) and k != "sweep":
+            out.extend(diff_keys(va, vb, key))
+        elif canonical_json(va) != canonical_json(vb):
+            out.append(key)
+    return out

@@ -1,0 +1,158 @@
+"""Per-condition statistics of a run, and paired differences for paired designs.
+
+``summary.csv`` (long format: one row per condition and metric): rates with Wilson 95% intervals,
+means with Student-t 95% intervals. ``paired.csv``: for each pair of conditions that share trial
+seeds (they differ only in the paired axes), the mean paired difference (second minus first) with
+its 95% interval over the trials both completed, and for binary outcomes the exact McNemar p-value.
+"""
+
+from __future__ import annotations
+
+import itertools
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from kicksim.core.stats import mcnemar_exact, mean_interval, wilson_interval
+from kicksim.experiment.registry import get_kind
+from kicksim.experiment.schema import Metric
+from kicksim.experiment.store import ENGINE_COLUMNS, PAIRED, SUMMARY, RunStore, atomic_write_frame
+
+
+def infer_metrics(df: pd.DataFrame, skip: set[str]) -> dict[str, Metric]:
+    out = {}
+    for col in df.columns:
+        if col in skip or col in ENGINE_COLUMNS:
+            continue
+        s = df[col]
+        if s.dtype == bool or str(s.dtype) == "boolean":
+            out[col] = Metric("rate")
+        elif pd.api.types.is_numeric_dtype(s):
+            out[col] = Metric("mean")
+    return out
+
+
+def _label(values: dict) -> str:
+    return ", ".join(f"{k}={v}" for k, v in values.items()) or "(single condition)"
+
+
+def summarize_frame(df: pd.DataFrame, conditions: list[dict], metrics: dict[str, Metric]) -> pd.DataFrame:
+    rows = []
+    sweep_keys = list(conditions[0]["values"]) if conditions else []
+    for cond in conditions:
+        sub = df[df["condition_id"] == cond["id"]]
+        ok = sub[~sub["failed"].astype(bool)]
+        base = {"condition_id": cond["id"], **cond["values"], "trials": len(sub), "failed": int(sub["failed"].sum())}
+        for name, m in metrics.items():
+            if name not in ok.columns:
+                continue
+            vals = pd.to_numeric(ok[name], errors="coerce").astype(float).to_numpy()
+            vals = vals[np.isfinite(vals)]
+            if m.kind == "rate":
+                est = wilson_interval(int(vals.sum()), int(vals.size))
+                how = "rate (Wilson 95%)"
+            else:
+                est = mean_interval(vals)
+                how = "mean (t 95%)"
+            rows.append({**base, "metric": name, "statistic": how, "n": est.n,
+                         "estimate": est.estimate, "ci_low": est.low, "ci_high": est.high})
+    cols = ["condition_id", *sweep_keys, "trials", "failed", "metric", "statistic", "n", "estimate", "ci_low", "ci_high"]
+    return pd.DataFrame(rows, columns=cols)
+
+
+def paired_frame(df: pd.DataFrame, conditions: list[dict], metrics: dict[str, Metric], paired_axes: list[str]) -> pd.DataFrame:
+    if not paired_axes:
+        return pd.DataFrame()
+    groups: dict[str, list[dict]] = {}
+    for cond in conditions:
+        groups.setdefault(cond["seed_key"], []).append(cond)
+    rows = []
+    for members in groups.values():
+        for a, b in itertools.combinations(members, 2):
+            da = df[(df["condition_id"] == a["id"]) & ~df["failed"].astype(bool)].set_index("trial")
+            db = df[(df["condition_id"] == b["id"]) & ~df["failed"].astype(bool)].set_index("trial")
+            common = da.index.intersection(db.index)
+            shared = {k: v for k, v in a["values"].items() if k not in paired_axes}
+            for name, m in metrics.items():
+                if name not in da.columns or name not in db.columns:
+                    continue
+                xa = pd.to_numeric(da.loc[common, name], errors="coerce").astype(float).to_numpy()
+                xb = pd.to_numeric(db.loc[common, name], errors="coerce").astype(float).to_numpy()
+                fin = np.isfinite(xa) & np.isfinite(xb)
+                xa, xb = xa[fin], xb[fin]
+                est = mean_interval(xb - xa)
+                row = {
+                    "shared": _label(shared) if shared else "",
+                    **shared,
+                    "a": _label({k: a["values"][k] for k in paired_axes}),
+                    "b": _label({k: b["values"][k] for k in paired_axes}),
+                    "a_condition_id": a["id"], "b_condition_id": b["id"],
+                    "metric": name, "n_pairs": int(xa.size),
+                    "mean_a": float(xa.mean()) if xa.size else np.nan,
+                    "mean_b": float(xb.mean()) if xb.size else np.nan,
+                    "diff_b_minus_a": est.estimate, "ci_low": est.low, "ci_high": est.high,
+                    "mcnemar_p": np.nan,
+                }
+                if m.kind == "rate":
+                    ba = int(np.sum((xa == 1) & (xb == 0)))
+                    ab = int(np.sum((xa == 0) & (xb == 1)))
+                    row["mcnemar_p"] = mcnemar_exact(ba, ab)
+                rows.append(row)
+    return pd.DataFrame(rows)
+
+
+def summarize_run(run_dir: str | Path, write: bool = True) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Compute (summary, paired) for a run and, with ``write``, store summary.csv and paired.csv."""
+    store = RunStore.open(Path(run_dir))
+    manifest = store.read_manifest()
+    df = store.read_trials()
+    try:
+        kind_metrics = get_kind(manifest["kind"]).metrics
+    except Exception:
+        kind_metrics = {}
+    sweep_keys = {k for c in manifest["conditions"] for k in c["values"]}
+    metrics = dict(kind_metrics) or infer_metrics(df, sweep_keys)
+    summary = summarize_frame(df, manifest["conditions"], metrics)
+    paired_axes = manifest["config"]["experiment"]["paired_axes"] if manifest["config"]["experiment"]["paired"] else []
+    paired = paired_frame(df, manifest["conditions"], metrics, paired_axes)
+    if write:
+        atomic_write_frame(store.root / SUMMARY, summary, fmt="csv")
+        if len(paired):
+            atomic_write_frame(store.root / PAIRED, paired, fmt="csv")
+    return summary, paired
+
+
+def format_summary(summary: pd.DataFrame, paired: pd.DataFrame, max_width: int = 120) -> str:
+    """A plain-text table for the terminal."""
+    if summary.empty:
+        return "no completed trials"
+    lines = []
+    id_cols = [c for c in summary.columns if c not in ("metric", "statistic", "n", "estimate", "ci_low", "ci_high", "trials", "failed")]
+    for _, grp in summary.groupby("condition_id", sort=True):
+        head = grp.iloc[0]
+        vals = ", ".join(f"{c}={head[c]}" for c in id_cols if c != "condition_id")
+        lines.append(f"condition {head['condition_id']}: {vals or '(single condition)'}  "
+                     f"[{head['trials']} trials, {head['failed']} failed]")
+        for _, r in grp.iterrows():
+            lines.append(f"    {r['metric']:<28} {_fmt(r['estimate'])}  [{_fmt(r['ci_low'])}, {_fmt(r['ci_high'])}]  "
+                         f"n={r['n']}  {r['statistic']}")
+    if len(paired):
+        lines.append("")
+        lines.append("paired differences (b - a, same trial seeds):")
+        for _, r in paired.iterrows():
+            p = "" if not np.isfinite(r["mcnemar_p"]) else f"  McNemar p={r['mcnemar_p']:.3g}"
+            at = f" at {r['shared']}" if r.get("shared") else ""
+            lines.append(f"    {r['metric']:<24} {r['b']} vs {r['a']}{at}: {_fmt(r['diff_b_minus_a'])} "
+                         f"[{_fmt(r['ci_low'])}, {_fmt(r['ci_high'])}] n={r['n_pairs']}{p}")
+    return "\n".join(lines)
+
+
+def _fmt(x) -> str:
+    try:
+        x = float(x)
+    except (TypeError, ValueError):
+        return str(x)
+    if not np.isfinite(x):
+        return "nan"
+    return f"{x:.4g}"

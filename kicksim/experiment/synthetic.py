@@ -1,0 +1,33 @@
+"""The synthetic trial (kind ``synthetic``): known CPU cost, known outcome distribution."""
+
+from __future__ import annotations
+
+import time
+
+
+class SyntheticTrialFailure(RuntimeError):
+    """Raised on purpose by a synthetic trial, with probability ``fail_probability``."""
+
+
+def burn_cpu(seconds: float) -> int:
+    """Spin on arithmetic for ``seconds`` of wall time (CPU-bound, holds the GIL)."""
+    if seconds <= 0:
+        return 0
+    end = time.perf_counter() + seconds
+    x = 0
+    while time.perf_counter() < end:
+        for i in range(50):
+            x = (x * 1103515245 + i) & 0xFFFFFFFF
+    return x
+
+
+def run_trial(params, streams, state):
+    w = params["workload"]
+    burn_cpu(w["work_s"])
+    world = streams.world
+    if w["fail_probability"] > 0 and streams.strategy.random() < w["fail_probability"]:
+        raise SyntheticTrialFailure("synthetic failure (fail_probability)")
+    return {
+        "success": bool(world.random() < w["success_probability"]),
+        "value": float(w["value_mean"] + w["value_sd"] * streams.sensors.standard_normal()),
+    }
