@@ -44,6 +44,7 @@ from kicksim.paths import REPO_ROOT
 
 _WORKER_STATE: dict[str, Any] = {}
 _TRIAL_FNS: dict[str, Any] = {}
+_SIGINT_IGNORED = False
 
 
 @dataclass(frozen=True)
@@ -70,8 +71,20 @@ def worker_state(kind: ExperimentKind, params: dict[str, Any]) -> Any:
     return _WORKER_STATE[kind.name]
 
 
+def _ignore_sigint_in_worker() -> None:
+    """Ctrl-C reaches every process of the terminal's group; only the parent should handle it."""
+    import multiprocessing
+    import signal
+
+    global _SIGINT_IGNORED
+    if not _SIGINT_IGNORED and multiprocessing.current_process().name != "MainProcess":
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+        _SIGINT_IGNORED = True
+
+
 def run_chunk(task: ChunkTask) -> tuple[int, pd.DataFrame]:
     """Run the trials of one chunk; a trial that raises becomes a failed row with its error."""
+    _ignore_sigint_in_worker()
     fn = _TRIAL_FNS.get(task.kind.trial)
     if fn is None:
         fn = _TRIAL_FNS[task.kind.trial] = resolve(task.kind.trial)
@@ -154,10 +167,15 @@ def _sequential(tasks: list[ChunkTask]) -> Iterator[tuple[int, pd.DataFrame]]:
 
 
 def _loky(tasks: list[ChunkTask], jobs: int) -> Iterator[tuple[int, pd.DataFrame]]:
+    import warnings
+
     from joblib import Parallel, delayed
 
     par = Parallel(n_jobs=jobs, backend="loky", return_as="generator_unordered", pre_dispatch="2*n_jobs")
-    yield from par(delayed(run_chunk)(t) for t in tasks)
+    with warnings.catch_warnings():
+        # on Ctrl-C joblib warns that running chunks were cancelled; we report that ourselves
+        warnings.filterwarnings("ignore", message=r".*tasks which were still being processed", category=UserWarning)
+        yield from par(delayed(run_chunk)(t) for t in tasks)
 
 
 def _dask(tasks: list[ChunkTask], client) -> Iterator[tuple[int, pd.DataFrame]]:

@@ -172,3 +172,27 @@ def test_help_does_not_import_pybullet():
     code = "import sys, kicksim.cli as c; c.build_parser(); print('pybullet' in sys.modules, 'numpy' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.split()[0] == "False"
+
+
+@pytest.mark.slow
+def test_ctrl_c_stops_cleanly_and_keeps_finished_chunks(synthetic_text, tmp_path, write_toml):
+    text = synthetic_text.replace("work_s = 0.0", "work_s = 0.05").replace("chunk_size = 7", "chunk_size = 4")
+    p = write_toml("syn.toml", text)
+    out = tmp_path / "r"
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "kicksim", "run", str(p), "--out", str(out), "--jobs", "2", "--no-progress"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, start_new_session=True,
+    )
+    deadline = time.monotonic() + 60
+    while time.monotonic() < deadline:
+        if (out / "trials").is_dir() and len(list((out / "trials").glob("part-*.parquet"))) >= 2:
+            break
+        time.sleep(0.02)
+    os.killpg(proc.pid, signal.SIGINT)  # what Ctrl-C sends to the terminal's process group
+    _, err = proc.communicate(timeout=60)
+    assert proc.returncode == 130
+    assert "--resume" in err and "Traceback" not in err
+    manifest = json.loads((out / "manifest.json").read_text())
+    assert manifest["status"] == "interrupted"
+    kept = read_trials(out)
+    assert len(kept) == 4 * len(manifest["chunks_done"]) and len(kept) < 160
