@@ -75,9 +75,14 @@ def _ignore_sigint_in_worker() -> None:
     """Ctrl-C reaches every process of the terminal's group; only the parent should handle it."""
     import multiprocessing
     import signal
+    import threading
 
     global _SIGINT_IGNORED
-    if not _SIGINT_IGNORED and multiprocessing.current_process().name != "MainProcess":
+    if (
+        not _SIGINT_IGNORED
+        and multiprocessing.current_process().name != "MainProcess"
+        and threading.current_thread() is threading.main_thread()
+    ):
         signal.signal(signal.SIGINT, signal.SIG_IGN)
         _SIGINT_IGNORED = True
 
