@@ -54,7 +54,8 @@ def run(args) -> int:
     from kicksim.errors import ConfigError
     from kicksim.experiment.config import load_experiment
     from kicksim.experiment.runner import Backend, resume_run, start_run
-    from kicksim.experiment.summary import format_summary
+    from kicksim.experiment.store import RunStore
+    from kicksim.experiment.summary import format_summary, headline_metrics
 
     if args.scheduler and args.backend != "dask":
         raise ConfigError("--scheduler goes with --backend dask", key="--scheduler")
@@ -80,7 +81,8 @@ def run(args) -> int:
         result = start_run(cfg, backend, out=args.out, results_root=args.results,
                            progress=not args.no_progress)
     if not args.no_summary:
-        print(format_summary(result.summary, result.paired))
+        kind = RunStore.open(result.run_dir).read_manifest()["kind"]
+        print(format_summary(result.summary, result.paired, headline_metrics(kind)))
         print(f"{result.trials_done} trials ({result.trials_failed} failed) in {result.elapsed_s:.1f} s")
     print(result.run_dir)
     return 0

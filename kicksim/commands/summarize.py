@@ -12,7 +12,8 @@ def add_arguments(p) -> None:
 
 
 def run(args) -> int:
-    from kicksim.experiment.summary import format_summary, summarize_run
+    from kicksim.experiment.store import RunStore
+    from kicksim.experiment.summary import format_summary, headline_metrics, summarize_run
 
     summary, paired = summarize_run(args.run_dir)
     if args.json:
@@ -21,5 +22,6 @@ def run(args) -> int:
         out = {"summary": summary.to_dict(orient="records"), "paired": paired.to_dict(orient="records")}
         print(json.dumps(out, indent=2, default=str))
     else:
-        print(format_summary(summary, paired))
+        kind = RunStore.open(args.run_dir).read_manifest()["kind"]
+        print(format_summary(summary, paired, headline_metrics(kind)))
     return 0

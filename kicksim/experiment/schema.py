@@ -213,11 +213,16 @@ def did_you_mean(word: str, options) -> str:
 
 @dataclass(frozen=True)
 class Metric:
-    """An output column of a kind, for summaries: ``kind`` is 'rate' (bool) or 'mean' (number)."""
+    """An output column of a kind, for summaries: ``kind`` is 'rate' (bool) or 'mean' (number).
+
+    ``headline`` metrics are the ones the terminal summary shows (all are in summary.csv); when a
+    kind marks none, the terminal shows all.
+    """
 
     kind: str
     doc: str = ""
     unit: str = ""
+    headline: bool = False
 
 
 @dataclass

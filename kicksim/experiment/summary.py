@@ -123,29 +123,83 @@ def summarize_run(run_dir: str | Path, write: bool = True) -> tuple[pd.DataFrame
     return summary, paired
 
 
-def format_summary(summary: pd.DataFrame, paired: pd.DataFrame, max_width: int = 120) -> str:
-    """A plain-text table for the terminal."""
+def headline_metrics(kind_name: str) -> list[str] | None:
+    """The metrics a kind marks for the terminal summary (None: show all)."""
+    try:
+        metrics = get_kind(kind_name).metrics
+    except Exception:
+        return None
+    return [m for m, meta in metrics.items() if meta.headline] or None
+
+
+def format_summary(summary: pd.DataFrame, paired: pd.DataFrame, headline: list[str] | None = None) -> str:
+    """A compact terminal table: one line per condition, one column per headline metric.
+
+    Cells are ``estimate [95% low, high]``; rates use Wilson intervals, means Student-t. Paired
+    differences (b - a on the same trial seeds) follow, with exact McNemar p-values for rates.
+    """
     if summary.empty:
         return "no completed trials"
-    lines = []
-    id_cols = [c for c in summary.columns if c not in ("metric", "statistic", "n", "estimate", "ci_low", "ci_high", "trials", "failed")]
-    for _, grp in summary.groupby("condition_id", sort=True):
+    metrics = list(dict.fromkeys(summary["metric"]))
+    if headline:
+        metrics = [m for m in metrics if m in headline] or metrics
+    fixed = {"condition_id", "metric", "statistic", "n", "estimate", "ci_low", "ci_high", "trials", "failed"}
+    sweep_cols = [c for c in summary.columns if c not in fixed]
+    table = []
+    for cid, grp in summary.groupby("condition_id", sort=True):
         head = grp.iloc[0]
-        vals = ", ".join(f"{c}={head[c]}" for c in id_cols if c != "condition_id")
-        lines.append(f"condition {head['condition_id']}: {vals or '(single condition)'}  "
-                     f"[{head['trials']} trials, {head['failed']} failed]")
-        for _, r in grp.iterrows():
-            lines.append(f"    {r['metric']:<28} {_fmt(r['estimate'])}  [{_fmt(r['ci_low'])}, {_fmt(r['ci_high'])}]  "
-                         f"n={r['n']}  {r['statistic']}")
+        row = {"cond": str(cid)}
+        for c in sweep_cols:
+            row[c.split(".")[-1]] = str(head[c])
+        row["trials"] = f"{head['trials']}" + (f" ({head['failed']} failed)" if head["failed"] else "")
+        by_metric = grp.set_index("metric")
+        for m in metrics:
+            if m in by_metric.index:
+                r = by_metric.loc[m]
+                row[m] = f"{_fmt(r['estimate'])} [{_fmt(r['ci_low'])}, {_fmt(r['ci_high'])}]"
+        table.append(row)
+    lines = ["per condition: estimate [95% interval] (rates: Wilson; means: Student t)"]
+    lines += _text_table(table)
     if len(paired):
-        lines.append("")
-        lines.append("paired differences (b - a, same trial seeds):")
-        for _, r in paired.iterrows():
-            p = "" if not np.isfinite(r["mcnemar_p"]) else f"  McNemar p={r['mcnemar_p']:.3g}"
-            at = f" at {r['shared']}" if r.get("shared") else ""
-            lines.append(f"    {r['metric']:<24} {r['b']} vs {r['a']}{at}: {_fmt(r['diff_b_minus_a'])} "
-                         f"[{_fmt(r['ci_low'])}, {_fmt(r['ci_high'])}] n={r['n_pairs']}{p}")
+        sub = paired[paired["metric"].isin(metrics)]
+        # against the baseline: the first value of the paired axes in each group (all pairs: paired.csv)
+        baseline = sub.groupby("shared")["a_condition_id"].transform("min")
+        sub = sub[sub["a_condition_id"] == baseline]
+        lines += ["", "paired differences against the first listed, b - a on the same trial seeds "
+                  "(mean [95% interval]; McNemar p for rates; all pairs in paired.csv):"]
+        prows = []
+        for _, r in sub.iterrows():
+            p = "" if not np.isfinite(r["mcnemar_p"]) else f"{r['mcnemar_p']:.3g}"
+            prows.append({
+                "metric": r["metric"], "b": _short(r["b"]), "a": _short(r["a"]),
+                "at": _short(r.get("shared", "")),
+                "b - a": f"{_fmt(r['diff_b_minus_a'])} [{_fmt(r['ci_low'])}, {_fmt(r['ci_high'])}]",
+                "pairs": str(r["n_pairs"]), "McNemar p": p,
+            })
+        lines += _text_table(prows)
     return "\n".join(lines)
+
+
+def _short(label) -> str:
+    """'strategy.name=first_valid, game.x=1' -> 'name=first_valid, x=1'."""
+    if not isinstance(label, str) or not label:
+        return ""
+    parts = []
+    for item in label.split(", "):
+        k, _, v = item.partition("=")
+        parts.append(f"{k.split('.')[-1]}={v}" if v else item)
+    return ", ".join(parts)
+
+
+def _text_table(rows: list[dict]) -> list[str]:
+    if not rows:
+        return []
+    cols = list(dict.fromkeys(k for r in rows for k in r))
+    width = {c: max(len(c), *(len(r.get(c, "")) for r in rows)) for c in cols}
+    out = ["  " + "  ".join(c.ljust(width[c]) for c in cols)]
+    for r in rows:
+        out.append("  " + "  ".join(r.get(c, "").ljust(width[c]) for c in cols))
+    return out
 
 
 def _fmt(x) -> str:

@@ -155,7 +155,7 @@ def test_run_cli_prints_summary_and_ends_with_run_dir(synthetic_text, tmp_path, 
     assert code == 0
     lines = out.strip().splitlines()
     assert lines[-1] == str(tmp_path / "r")
-    assert "rate (Wilson 95%)" in out
+    assert "rates: Wilson" in out and "success" in out.splitlines()[1]
     summary = pd.read_csv(tmp_path / "r" / "summary.csv")
     assert set(summary["metric"]) == {"success", "value"}
     assert (summary["trials"] == 10).all()
