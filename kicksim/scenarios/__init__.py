@@ -1,0 +1,1 @@
+"""Episode building blocks and loops: walking, perception, localization, opponent memory, trials."""

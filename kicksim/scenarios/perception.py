@@ -1,0 +1,249 @@
+"""Simulated perception: landmark, ball and robot detections in the robot frame, with noise.
+
+One call is one camera frame. A feature is *in view* when its bearing from the body lies within
+half the camera's horizontal field of view of the head yaw, and its range within the limits of its
+kind. Each feature in view is missed with the kind's miss rate; the rest are reported with range
+noise ``N(0, max(range_noise_min_m, range_noise_rel * r))`` and bearing noise
+``N(0, bearing_noise_deg)``. Bearings are reported relative to the body heading (the head yaw is
+known from its joint encoder). On top, a Poisson number of false positives (mean: the false
+positive rate per frame) appears at random ranges and bearings inside the view.
+
+Identification: goal posts are told apart by goal colour always; left from right only when both
+posts of that goal are seen in the same frame (``post_side_needs_both = true``), otherwise the
+detection carries the goal but no landmark name. Penalty crosses and line intersections are never
+identified (``landmark = None``): the filter associates them. Occlusion is not modelled.
+
+Head: the head pans in a triangle wave between +-``head_pan_deg`` with period
+``head_pan_period_s`` (0 amplitude: head fixed forward); a caller can pass ``head_yaw`` to look
+elsewhere (at the ball, say).
+
+Defaults: the 2010 Nao (V3.x) camera has a 58 deg diagonal, about 47.8 deg horizontal, field of view
+(Aldebaran V3 documentation); ranges, noise and rates are round assumptions of the order reported
+by 2010 SPL team reports (goal posts seen across the field, lines up to a few metres).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field, fields
+
+import numpy as np
+
+from kicksim.core.field import Field, Landmark
+from kicksim.core.geometry import Pose2D, wrap_angle
+from kicksim.experiment.schema import Param, Section
+
+LANDMARK_KINDS = ("goal_post", "penalty_cross", "corner_L", "junction_T", "cross_X")
+
+
+@dataclass(frozen=True)
+class PerceptionParams:
+    """Camera, head, range limits, noise and error rates (config units)."""
+
+    fov_deg: float = 47.8
+    head_pan_deg: float = 60.0
+    head_pan_period_s: float = 4.0
+    min_range_m: float = 0.2
+    goal_post_max_range_m: float = 6.0
+    line_max_range_m: float = 3.0
+    ball_max_range_m: float = 3.5
+    robot_max_range_m: float = 3.0
+    range_noise_rel: float = 0.10
+    range_noise_min_m: float = 0.03
+    bearing_noise_deg: float = 3.0
+    landmark_miss_rate: float = 0.3
+    landmark_false_positive_rate: float = 0.05
+    ball_miss_rate: float = 0.1
+    ball_false_positive_rate: float = 0.01
+    robot_miss_rate: float = 0.2
+    robot_false_positive_rate: float = 0.02
+    landmark_kinds: tuple[str, ...] = field(default=LANDMARK_KINDS)
+    post_side_needs_both: bool = True
+
+    def __post_init__(self):
+        object.__setattr__(self, "landmark_kinds", tuple(self.landmark_kinds))
+        for k in self.landmark_kinds:
+            if k not in LANDMARK_KINDS:
+                raise ValueError(f"unknown landmark kind {k!r}; known: {', '.join(LANDMARK_KINDS)}")
+        for name in ("landmark_miss_rate", "ball_miss_rate", "robot_miss_rate"):
+            if not 0.0 <= getattr(self, name) <= 1.0:
+                raise ValueError(f"PerceptionParams.{name} must be in [0, 1]")
+        if not 0.0 < self.fov_deg <= 360.0:
+            raise ValueError("PerceptionParams.fov_deg must be in (0, 360]")
+
+    @property
+    def bearing_sigma_rad(self) -> float:
+        return math.radians(self.bearing_noise_deg)
+
+    def range_sigma(self, r: float) -> float:
+        """Range noise std (m) at range ``r``."""
+        return max(self.range_noise_min_m, self.range_noise_rel * r)
+
+    def head_yaw(self, t: float) -> float:
+        """Head yaw (rad, relative to the body) of the scan at time ``t``."""
+        a = math.radians(self.head_pan_deg)
+        if a == 0.0 or self.head_pan_period_s <= 0.0:
+            return 0.0
+        ph = (t / self.head_pan_period_s) % 1.0
+        # triangle wave 0 -> +a -> -a -> 0
+        tri = 4.0 * ph if ph < 0.25 else (2.0 - 4.0 * ph if ph < 0.75 else 4.0 * ph - 4.0)
+        return a * tri
+
+    def to_params(self) -> dict:
+        d = asdict(self)
+        d["landmark_kinds"] = list(self.landmark_kinds)
+        return d
+
+
+PERCEPTION_SECTION = Section(
+    {
+        "fov_deg": Param("float", 47.8, "camera horizontal field of view", "deg", min=1.0, max=360.0),
+        "head_pan_deg": Param("float", 60.0, "head scan amplitude (0: head fixed forward)", "deg", min=0.0, max=120.0),
+        "head_pan_period_s": Param("float", 4.0, "period of one head scan", "s", min=0.0, min_exclusive=True),
+        "min_range_m": Param("float", 0.2, "landmarks closer than this are not seen", "m", min=0.0),
+        "goal_post_max_range_m": Param("float", 6.0, "goal posts seen up to this range", "m", min=0.0),
+        "line_max_range_m": Param("float", 3.0, "penalty crosses and line intersections seen up to this range", "m", min=0.0),
+        "ball_max_range_m": Param("float", 3.5, "ball seen up to this range", "m", min=0.0),
+        "robot_max_range_m": Param("float", 3.0, "robots seen up to this range", "m", min=0.0),
+        "range_noise_rel": Param("float", 0.10, "range noise std relative to the range", "", min=0.0, max=1.0),
+        "range_noise_min_m": Param("float", 0.03, "range noise std floor", "m", min=0.0, min_exclusive=True),
+        "bearing_noise_deg": Param("float", 3.0, "bearing noise std", "deg", min=0.0, min_exclusive=True, max=45.0),
+        "landmark_miss_rate": Param("float", 0.3, "probability a landmark in view is not detected", "", min=0.0, max=1.0),
+        "landmark_false_positive_rate": Param("float", 0.05, "mean false landmark detections per frame", "", min=0.0, max=10.0),
+        "ball_miss_rate": Param("float", 0.1, "probability the ball in view is not detected", "", min=0.0, max=1.0),
+        "ball_false_positive_rate": Param("float", 0.01, "mean false ball detections per frame", "", min=0.0, max=10.0),
+        "robot_miss_rate": Param("float", 0.2, "probability a robot in view is not detected", "", min=0.0, max=1.0),
+        "robot_false_positive_rate": Param("float", 0.02, "mean false robot detections per frame", "", min=0.0, max=10.0),
+        "landmark_kinds": Param("list[str]", list(LANDMARK_KINDS), "landmark kinds the vision reports", "", choices=LANDMARK_KINDS),
+        "post_side_needs_both": Param("bool", True, "tell left from right post only when both posts of a goal are in view"),
+    },
+    doc="Camera, head, range limits, noise and error rates (kicksim.scenarios.perception.PerceptionParams).",
+)
+
+
+def perception_params_from(params: dict) -> PerceptionParams:
+    """PerceptionParams from a validated ``[perception]`` table (missing keys take the defaults)."""
+    known = {f.name for f in fields(PerceptionParams)}
+    return PerceptionParams(**{k: v for k, v in params.items() if k in known})
+
+
+@dataclass(frozen=True)
+class Detection:
+    """One observation in the robot (body) frame."""
+
+    kind: str  # a landmark kind ("goal_post", ...), "ball" or "robot"
+    range_m: float
+    bearing_rad: float
+    landmark: str | None = None  # landmark name when identified, else None
+    goal: str | None = None  # "opponent"/"own" for goal posts (told apart by colour)
+
+    def local_xy(self) -> tuple[float, float]:
+        """The detection as a point in the robot frame."""
+        return self.range_m * math.cos(self.bearing_rad), self.range_m * math.sin(self.bearing_rad)
+
+
+class Perception:
+    """Detections from the true pose (the only place perception sees the truth)."""
+
+    def __init__(self, field: Field, params: PerceptionParams | None = None):
+        self.field = field
+        self.params = params or PerceptionParams()
+        p = self.params
+        self._landmarks: list[Landmark] = [lm for lm in field.landmarks() if lm.kind in p.landmark_kinds]
+        self._xy = np.array([[lm.x, lm.y] for lm in self._landmarks]).reshape(-1, 2)
+        self._max_r = np.array(
+            [p.goal_post_max_range_m if lm.kind == "goal_post" else p.line_max_range_m
+             for lm in self._landmarks]
+        )
+
+    def _head(self, t: float, head_yaw: float | None) -> float:
+        return self.params.head_yaw(t) if head_yaw is None else float(head_yaw)
+
+    def in_view(self, true_pose: Pose2D, head: float, wx: float, wy: float, max_range: float,
+                min_range: float = 0.0) -> tuple[bool, float, float]:
+        """(visible, range, body bearing) of a world point."""
+        dx, dy = wx - true_pose.x, wy - true_pose.y
+        r = math.hypot(dx, dy)
+        b = wrap_angle(math.atan2(dy, dx) - true_pose.theta)
+        half = math.radians(self.params.fov_deg) / 2.0
+        ok = min_range <= r <= max_range and abs(wrap_angle(b - head)) <= half
+        return ok, r, b
+
+    def _noisy(self, r: float, b: float, rng: np.random.Generator) -> tuple[float, float]:
+        p = self.params
+        n = rng.standard_normal(2)
+        return max(0.01, r + p.range_sigma(r) * n[0]), wrap_angle(b + p.bearing_sigma_rad * n[1])
+
+    def _false(self, head: float, max_range: float, rate: float, rng) -> list[tuple[float, float]]:
+        if rate <= 0.0:
+            return []
+        k = int(rng.poisson(rate))
+        half = math.radians(self.params.fov_deg) / 2.0
+        out = []
+        for _ in range(k):
+            r = float(rng.uniform(self.params.min_range_m, max(self.params.min_range_m, max_range)))
+            b = wrap_angle(head + float(rng.uniform(-half, half)))
+            out.append((r, b))
+        return out
+
+    def landmarks(self, true_pose: Pose2D, t: float, rng: np.random.Generator,
+                  head_yaw: float | None = None) -> list[Detection]:
+        """Landmark detections of one frame at time ``t``."""
+        p = self.params
+        head = self._head(t, head_yaw)
+        seen: list[tuple[Landmark, float, float]] = []
+        posts_in_view: dict[str, int] = {}
+        for lm, mr in zip(self._landmarks, self._max_r, strict=True):
+            ok, r, b = self.in_view(true_pose, head, lm.x, lm.y, mr, p.min_range_m)
+            if not ok:
+                continue
+            if lm.kind == "goal_post":
+                posts_in_view[lm.goal] = posts_in_view.get(lm.goal, 0) + 1
+            if rng.random() < p.landmark_miss_rate:
+                continue
+            seen.append((lm, r, b))
+        out: list[Detection] = []
+        for lm, r, b in seen:
+            rn, bn = self._noisy(r, b, rng)
+            if lm.kind == "goal_post":
+                identified = not p.post_side_needs_both or posts_in_view.get(lm.goal, 0) >= 2
+                out.append(Detection("goal_post", rn, bn, lm.name if identified else None, lm.goal))
+            else:
+                out.append(Detection(lm.kind, rn, bn))
+        if p.landmark_kinds:
+            for r, b in self._false(head, p.line_max_range_m, p.landmark_false_positive_rate, rng):
+                kind = p.landmark_kinds[int(rng.integers(len(p.landmark_kinds)))]
+                goal = ("opponent", "own")[int(rng.integers(2))] if kind == "goal_post" else None
+                out.append(Detection(kind, r, b, None, goal))
+        return out
+
+    def ball(self, true_pose: Pose2D, ball_xy, t: float, rng: np.random.Generator,
+             head_yaw: float | None = None) -> Detection | None:
+        """The ball detection of one frame, or None (not in view, missed).
+
+        A false ball is reported only when the real one is not detected.
+        """
+        p = self.params
+        head = self._head(t, head_yaw)
+        ok, r, b = self.in_view(true_pose, head, float(ball_xy[0]), float(ball_xy[1]), p.ball_max_range_m)
+        if ok and rng.random() >= p.ball_miss_rate:
+            rn, bn = self._noisy(r, b, rng)
+            return Detection("ball", rn, bn)
+        false = self._false(head, p.ball_max_range_m, p.ball_false_positive_rate, rng)
+        if false:
+            return Detection("ball", *false[0])
+        return None
+
+    def robots(self, true_pose: Pose2D, robots_xy: list[tuple[float, float]], t: float,
+               rng: np.random.Generator, head_yaw: float | None = None) -> list[Detection]:
+        """Robot detections of one frame (no team colour: every robot given is an opponent)."""
+        p = self.params
+        head = self._head(t, head_yaw)
+        out = []
+        for x, y in robots_xy:
+            ok, r, b = self.in_view(true_pose, head, float(x), float(y), p.robot_max_range_m)
+            if ok and rng.random() >= p.robot_miss_rate:
+                out.append(Detection("robot", *self._noisy(r, b, rng)))
+        for r, b in self._false(head, p.robot_max_range_m, p.robot_false_positive_rate, rng):
+            out.append(Detection("robot", r, b))
+        return out
