@@ -63,6 +63,11 @@ def main(argv: list[str] | None = None) -> int:
     except RunError as e:
         print(f"kicksim {args.command}: {e}", file=sys.stderr)
         return e.exit_code
+    except BrokenPipeError:  # output piped into `head` and closed early
+        import os
+
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except KeyboardInterrupt as e:
         detail = f": {e}" if str(e) else ""
         print(f"kicksim {args.command}: interrupted{detail}", file=sys.stderr)

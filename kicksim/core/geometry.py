@@ -13,6 +13,8 @@ import numpy as np
 
 def wrap_angle(a):
     """Wrap an angle (float, or array of angles) to [-pi, pi)."""
+    if isinstance(a, float | int):  # fast path for scalars (np.float64 is a float)
+        return (float(a) + math.pi) % (2.0 * math.pi) - math.pi
     if np.ndim(a) == 0:
         return (float(a) + math.pi) % (2.0 * math.pi) - math.pi
     return (np.asarray(a, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi

@@ -209,4 +209,4 @@ def _fmt(x) -> str:
         return str(x)
     if not np.isfinite(x):
         return "nan"
-    return f"{x:.4g}"
+    return f"{x:.3g}"

@@ -1,0 +1,106 @@
+"""Benchmark the game strategy: kick decisions per second and game episodes per second (one core).
+
+    .venv/bin/python benchmarks/bench_game.py [--decisions N] [--episodes N]
+
+Decisions: Algorithm 1 on random situations (ball, believed pose, sigma, 0-3 opponents), as the
+robot runs it each cycle at the ball (stops at the first valid kick) and fully evaluated (all 11
+kicks, as `kicksim decide` shows them). Targets: 20,000 decisions/s.
+Episodes: `kicksim.scenarios.game.run_trial` with the parametric kick model in several
+configurations. Target: 200 episodes/s.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+
+import numpy as np
+
+from kicksim.core.belief import OpponentEstimate, PoseBelief
+from kicksim.experiment.seeding import streams_for
+from kicksim.kinds.game import KIND
+from kicksim.scenarios.game import run_trial
+from kicksim.strategies.base import Observation
+from kicksim.strategies.game import BestValidKick, FirstValidKick, SamplingKick
+
+
+def situations(n: int, seed: int = 1) -> list[Observation]:
+    rng = np.random.default_rng(seed)
+    out = []
+    for _ in range(n):
+        bx, by = rng.uniform(-2.8, 2.8), rng.uniform(-1.9, 1.9)
+        th = rng.uniform(-math.pi, math.pi)
+        s = math.radians(rng.uniform(0.0, 15.0))
+        belief = PoseBelief(bx - 0.18 * math.cos(th), by - 0.18 * math.sin(th), th,
+                            np.diag([0.01, 0.01, s * s]))
+        opps = tuple(OpponentEstimate(rng.uniform(-3, 3), rng.uniform(-2, 2), 0.0)
+                     for _ in range(int(rng.integers(0, 4))))
+        out.append(Observation(0.0, belief, (float(bx), float(by)), opps))
+    return out
+
+
+def rate(fn, items) -> float:
+    t0 = time.perf_counter()
+    for it in items:
+        fn(it)
+    return len(items) / (time.perf_counter() - t0)
+
+
+def bench_decisions(n: int) -> None:
+    obs = situations(n)
+    fv = FirstValidKick()
+    two = FirstValidKick(heading_check="two_point")
+    best = BestValidKick()
+    print(f"decisions per second (one core, {n} random situations):")
+    print(f"  first_valid, at the ball (stops at first valid)  {rate(lambda o: fv.evaluate(o, all_candidates=False), obs):10.0f}")
+    print(f"  first_valid, two-point check only                {rate(lambda o: two.evaluate(o, all_candidates=False), obs):10.0f}")
+    print(f"  first_valid, all 11 candidates (kicksim decide)  {rate(lambda o: fv.evaluate(o), obs):10.0f}")
+    print(f"  best_valid (all 11)                              {rate(lambda o: best.evaluate(o), obs):10.0f}")
+    smp = SamplingKick(samples=16)
+    smp.reset(np.random.default_rng(0))
+    few = obs[: max(1, n // 20)]
+    print(f"  sampling, 16 draws per kick                      {rate(lambda o: smp.evaluate(o), few):10.0f}")
+
+
+def _params(**over) -> dict:
+    p = {name: sec.defaults() for name, sec in KIND.sections.items()}
+    for key, value in over.items():
+        sec, k = key.split(".")
+        p[sec][k] = value
+    return p
+
+
+def bench_episodes(n: int) -> None:
+    configs = [
+        ("first_valid, oracle localization", _params(**{"localization.mode": "oracle"})),
+        ("first_valid, fixed noise (10 deg)", _params(**{"localization.mode": "fixed"})),
+        ("first_valid, fixed noise, dt 0.2 s", _params(**{"localization.mode": "fixed", "game.dt_s": 0.2})),
+        ("first_valid, fixed, 2 chasers", _params(**{"localization.mode": "fixed", "game.field_opponents": 2})),
+        ("best_valid, fixed noise", _params(**{"localization.mode": "fixed", "strategy.name": "best_valid"})),
+        ("sampling, fixed noise", _params(**{"localization.mode": "fixed", "strategy.name": "sampling"})),
+        ("first_valid, UKF localization", _params(**{"localization.mode": "ukf"})),
+    ]
+    print(f"game episodes per second (one core, parametric kick model, {n} episodes each):")
+    for label, p in configs:
+        m = n if "UKF" not in label and "sampling" not in label else max(1, n // 5)
+        state = {"kick_models": {}}
+        t0 = time.perf_counter()
+        game_s = 0.0
+        for i in range(m):
+            game_s += run_trial(p, streams_for(i), state)["duration_s"]
+        el = time.perf_counter() - t0
+        print(f"  {label:<40} {m / el:8.1f} episodes/s   ({game_s / el:7.0f} s of game per s)")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--decisions", type=int, default=20000)
+    ap.add_argument("--episodes", type=int, default=100)
+    a = ap.parse_args()
+    bench_decisions(a.decisions)
+    bench_episodes(a.episodes)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,1 @@
+"""Reports and plots: they read results and decisions, they never run simulations."""

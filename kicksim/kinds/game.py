@@ -1,0 +1,150 @@
+"""Experiment kind ``game``: an attacker with the ball against a keeper and field opponents.
+
+The project's main experiment: compare kick strategies (``strategy.name``: first_valid = the
+paper's Algorithm 1, best_valid, sampling) under localization noise and opponents. Trial:
+:func:`kicksim.scenarios.game.run_trial`. Sections ``walking``, ``perception`` and
+``localization`` are the localization area's (same keys as the ``localization`` kind).
+"""
+
+from kicksim.experiment.schema import ExperimentKind, Metric, Param, Section
+from kicksim.scenarios.localization import LOCALIZATION_SECTION
+from kicksim.scenarios.perception import PERCEPTION_SECTION
+from kicksim.scenarios.walking import WALKING_SECTION
+
+STRATEGY_NAMES = ("first_valid", "best_valid", "sampling")
+KEEPER_BEHAVIOURS = ("none", "stationary", "tracking")
+OPPONENT_BEHAVIOURS = ("stationary", "chaser")
+KICK_MODELS = ("parametric", "surrogate", "physics")
+
+_NONNEG = {"min": 0.0}
+_POS = {"min": 0.0, "min_exclusive": True}
+
+REGION_SECTION = Section(
+    {
+        "edge_buffer_m": Param("float", 0.30, "Table II edge buffer: invalid band inside each side line", "m", **_NONNEG, max=2.0),
+        "post_angle_deg": Param("float", 30.0, "Table II post angle: funnel lines from the posts open back into the field at this angle to the x axis", "deg", min=0.0, max=89.0),
+        "opening_angle_deg": Param("float", 30.0, "Table II opening angle: a kick must rise at least this much above the goal-line direction", "deg", min=0.0, max=89.0),
+        "inside_post_buffer_m": Param("float", 0.10, "Table II inside post buffer: the large gap kick aims this far inside the near post when no opponent is between the posts", "m", **_NONNEG, max=0.7),
+        "shooting_radius_m": Param("float", 1.20, "Table II shooting radius: ball this close to the target goal centre -> only kicks into the goal", "m", **_NONNEG, max=8.0),
+        "own_goal_radius_m": Param("float", 1.00, "Table II own goal radius: no kick may end this close to the own goal centre", "m", **_NONNEG, max=8.0),
+        "opponent_front_buffer_m": Param("float", 0.20, "invalid distance in front of an opponent (paper: 20 cm)", "m", **_NONNEG, max=2.0),
+        "opponent_memory_s": Param("float", 6.0, "opponents count this long after last seen (paper: 6 s)", "s", **_NONNEG, max=600.0),
+        "opponent_radius_m": Param("float", 0.15, "half the width an opponent blocks", "m", **_NONNEG, max=1.0),
+        "corner_behaviour": Param("bool", True, "Fig. 3(c): from the corners an area in front of the goal is valid"),
+        "corner_zone_depth_m": Param("float", 1.00, "ball this close to the target end line and outside the funnel is in a corner", "m", **_NONNEG, max=6.0),
+        "corner_area_depth_m": Param("float", 1.00, "depth of the extra corner area in front of the goal line", "m", **_NONNEG, max=6.0),
+        "corner_area_half_width_m": Param("float", 0.70, "half width of the extra corner area", "m", **_NONNEG, max=2.0),
+    },
+    doc="The kick region (kicksim.core.region; defaults = configs/region/paper_default.toml).",
+)
+
+STRATEGY_SECTION = Section(
+    {
+        "name": Param("str", "first_valid", "kick strategy: first_valid (Algorithm 1), best_valid (most progress), sampling (best expected score)", choices=STRATEGY_NAMES),
+        "max_distance_from_ball_m": Param("float", 0.30, "Algorithm 1 MAX_DISTANCE_FROM_BALL: kicks are checked within this distance", "m", **_POS, max=2.0),
+        "kick_offset_m": Param("float", 0.18, "robot centre to ball when kicking and circling", "m", **_POS, max=1.0),
+        "circle_timeout_s": Param("float", 8.0, "circling this long without a valid kick -> the short kick", "s", **_NONNEG, max=600.0),
+        "kick_heading_sigma_deg": Param("float", 5.0, "the kick's own heading std in r_theta_sigma (match the kick model)", "deg", **_NONNEG, max=60.0),
+        "sigma_multiplier": Param("float", 1.0, "k in r_theta_sigma = k sqrt(sigma_loc^2 + sigma_kick^2)", "", **_NONNEG, max=10.0),
+        "heading_check": Param("str", "arc", "arc: every landing point between -r and +r must be valid (exact); two_point: only the two of Algorithm 1", choices=("arc", "two_point")),
+        "samples": Param("int", 16, "sampling: outcomes drawn per candidate kick", "", min=1, max=10000),
+        "goal_value_m": Param("float", 6.0, "sampling: score of a goal", "m", max=100.0),
+        "out_penalty_m": Param("float", 1.0, "sampling: penalty of a ball out (on top of the placement's progress)", "m", max=100.0),
+        "blocked_penalty_m": Param("float", 1.0, "sampling: penalty of a ball ending behind an opponent", "m", max=100.0),
+        "own_goal_penalty_m": Param("float", 10.0, "sampling: penalty of an own goal", "m", max=1000.0),
+        "min_expected_score_m": Param("float", 0.5, "sampling: keep circling while the best expected score is below this", "m", min=-100.0, max=100.0),
+    },
+    doc="The kick strategy (kicksim.strategies.game) and its parameters.",
+)
+
+KICK_MODEL_SECTION = Section(
+    {
+        "name": Param("str", "parametric", "kick outcome model (kicksim.outcome.base.make_kick_model)", choices=KICK_MODELS),
+        "surface": Param("str", "competition_carpet", "surface preset (surrogate and physics models)"),
+        "distance_sigma_rel": Param("float", 0.10, "parametric: relative distance error std", "", **_NONNEG, max=2.0),
+        "heading_sigma_deg": Param("float", 5.0, "parametric: heading error std", "deg", **_NONNEG, max=90.0),
+        "p_miss": Param("float", 0.01, "parametric: probability the foot misses the ball", "", min=0.0, max=1.0),
+        "p_fall": Param("float", 0.005, "parametric: probability the robot falls", "", min=0.0, max=1.0),
+        "kick_duration_s": Param("float", 2.0, "parametric: time a kick takes", "s", **_POS, max=60.0),
+    },
+    doc="The kick outcome model the episode's kicks are drawn from.",
+)
+
+GAME_SECTION = Section(
+    {
+        "time_limit_s": Param("float", 120.0, "episode ends after this game time", "s", **_POS, max=3600.0),
+        "dt_s": Param("float", 0.1, "control cycle = camera frame period", "s", min=0.01, max=1.0),
+        "far_dt_s": Param("float", 0.3, "step while walking to a ball more than 1 m away (>= dt_s; = dt_s for one frame per dt everywhere)", "s", min=0.01, max=1.0),
+        "noise_level": Param("str", "", "name of a configs/noise preset applied over walking/perception/localization ('' = none)"),
+        "ball_x_min_m": Param("float", -1.5, "start: ball x uniform from", "m", min=-3.0, max=3.0),
+        "ball_x_max_m": Param("float", 1.5, "start: ball x uniform to", "m", min=-3.0, max=3.0),
+        "ball_y_abs_max_m": Param("float", 1.6, "start: ball y uniform in [-this, this]", "m", min=0.0, max=2.0),
+        "robot_distance_min_m": Param("float", 0.5, "start: attacker this far from the ball at least", "m", min=0.0, max=6.0),
+        "robot_distance_max_m": Param("float", 1.5, "start: attacker at most this far", "m", min=0.0, max=6.0),
+        "robot_angle_spread_deg": Param("float", 90.0, "start: attacker within this angle of the spot behind the ball (away from the goal), facing the ball", "deg", min=0.0, max=180.0),
+        "keeper": Param("str", "tracking", "keeper: none, stationary (goal centre) or tracking (follows the ball along its goal line)", choices=KEEPER_BEHAVIOURS),
+        "keeper_speed_mps": Param("float", 0.15, "tracking keeper's speed along the goal line", "m/s", **_NONNEG, max=2.0),
+        "keeper_line_offset_m": Param("float", 0.15, "keeper stands this far in front of its goal line", "m", **_NONNEG, max=1.0),
+        "keeper_reach_m": Param("float", 0.30, "a resting ball this close to the keeper is caught (ball lost)", "m", **_NONNEG, max=2.0),
+        "field_opponents": Param("int", 0, "field opponents besides the keeper", "", min=0, max=6),
+        "field_opponent_behaviour": Param("str", "chaser", "field opponents: stationary or chaser (walks to the ball, takes it on reaching it)", choices=OPPONENT_BEHAVIOURS),
+        "opponent_speed_mps": Param("float", 0.10, "chasers' walking speed", "m/s", **_NONNEG, max=2.0),
+        "opponent_x_min_m": Param("float", 0.0, "start: field opponents x uniform from", "m", min=-3.0, max=3.0),
+        "opponent_x_max_m": Param("float", 2.4, "start: field opponents x uniform to", "m", min=-3.0, max=3.0),
+        "opponent_y_abs_max_m": Param("float", 1.5, "start: field opponents y uniform in [-this, this]", "m", min=0.0, max=2.0),
+        "opponent_min_start_distance_m": Param("float", 1.0, "start: field opponents at least this far from the ball", "m", min=0.0, max=6.0),
+        "opponent_body_radius_m": Param("float", 0.15, "radius of an opponent's body that stops the ball", "m", **_NONNEG, max=1.0),
+        "take_radius_m": Param("float", 0.20, "a chaser this close to the resting ball takes it (ball lost)", "m", **_NONNEG, max=2.0),
+        "block_rebound_m": Param("float", 0.30, "a kick blocked by an opponent rests this far back along its path from the contact", "m", **_NONNEG, max=3.0),
+        "kick_reach_m": Param("float", 0.40, "a kick misses when the true ball is farther than this from the robot centre", "m", **_POS, max=2.0),
+        "check_ball_time_s": Param("float", 0.5, "time lost when Check Ball does not see the ball within reach (kick abandoned)", "s", **_NONNEG, max=10.0),
+        "getup_time_s": Param("float", 6.0, "time to get up after a fall", "s", **_NONNEG, max=60.0),
+    },
+    doc="The game episode: time limit, start distribution, keeper and field opponents, referee.",
+)
+
+_RATES = {
+    "goal": "the episode ended with a goal",
+    "own_goal": "the episode ended with an own goal",
+    "lost": "an opponent took the ball (keeper catch or chaser)",
+    "timeout": "the time limit passed",
+}
+_MEANS = {
+    "time_to_goal_s": ("game time until the goal (NaN without a goal)", "s"),
+    "duration_s": ("game time of the episode", "s"),
+    "kicks": ("kicks taken", ""),
+    "time_at_ball_s": ("time within MAX_DISTANCE_FROM_BALL of the ball before kicking", "s"),
+    "time_at_ball_per_kick_s": ("time at the ball per kick", "s"),
+    "ball_out_count": ("balls out (referee placements)", ""),
+    "blocked_kicks": ("kicks stopped by an opponent", ""),
+    "timeout_kicks": ("short kicks after the circling timeout", ""),
+    "missed_kicks": ("kicks without contact", ""),
+    "aborted_kicks": ("kicks abandoned in Check Ball (ball not seen within reach)", ""),
+    "falls": ("robot falls while kicking", ""),
+    "mean_progress_per_kick_m": ("mean gain in distance to the goal centre per kick (NaN without kicks)", "m"),
+    "final_ball_x_m": ("ball x at the end", "m"),
+    "mean_sigma_theta_deg": ("mean sigma_theta of the belief at kick decisions", "deg"),
+}
+
+_HEADLINE = ("goal", "lost", "time_to_goal_s", "kicks", "time_at_ball_per_kick_s", "ball_out_count")
+
+KIND = ExperimentKind(
+    name="game",
+    description="Attack episodes: kick strategy (Algorithm 1 and alternatives) vs keeper and opponents.",
+    sections={
+        "game": GAME_SECTION,
+        "region": REGION_SECTION,
+        "strategy": STRATEGY_SECTION,
+        "kick_model": KICK_MODEL_SECTION,
+        "walking": WALKING_SECTION,
+        "perception": PERCEPTION_SECTION,
+        "localization": LOCALIZATION_SECTION,
+    },
+    trial="kicksim.scenarios.game:run_trial",
+    worker_init="kicksim.scenarios.game:worker_init",
+    metrics={
+        **{k: Metric("rate", doc, headline=k in _HEADLINE) for k, doc in _RATES.items()},
+        **{k: Metric("mean", doc, unit, headline=k in _HEADLINE) for k, (doc, unit) in _MEANS.items()},
+    },
+    paired_default=("strategy.name",),
+)

@@ -1,0 +1,136 @@
+"""The strategy interface: observations in, actions out; a registry of strategies by name.
+
+A strategy takes every parameter as an explicit constructor keyword and stores it unchanged
+(scikit-learn style), so ``get_params()`` lists them and experiments can write them into result
+tables. ``reset(rng)`` starts an episode (stochastic strategies draw only from the generator
+given there); ``decide(observation) -> action`` is called once per control cycle.
+
+Observations hold what the robot *believes* (its pose belief with covariance, its ball estimate,
+its remembered opponents), never the truth.
+"""
+
+from __future__ import annotations
+
+import inspect
+from dataclasses import dataclass
+from typing import Any
+
+from kicksim.core.belief import OpponentEstimate, PoseBelief
+from kicksim.core.geometry import Pose2D
+from kicksim.outcome.base import KickCommand
+
+
+@dataclass(frozen=True)
+class Observation:
+    """What a strategy sees in one control cycle (field frame, beliefs only).
+
+    ``ball_xy`` is the robot's estimate of the ball's field position (None: not known);
+    ``opponents`` the remembered opponents with the time each was last seen.
+    """
+
+    t_s: float
+    robot: PoseBelief
+    ball_xy: tuple[float, float] | None
+    opponents: tuple[OpponentEstimate, ...] = ()
+
+
+# --- actions ---------------------------------------------------------------------------------
+@dataclass(frozen=True)
+class Approach:
+    """Walk to ``target`` (a pose in the robot's belief frame)."""
+
+    target: Pose2D
+    reason: str = ""
+
+
+@dataclass(frozen=True)
+class Circle:
+    """Circle the ball at ``radius_m``, facing it, until the robot->ball direction is ``target_heading_rad``."""
+
+    ball_xy: tuple[float, float]
+    radius_m: float
+    target_heading_rad: float
+    reason: str = ""
+
+
+@dataclass(frozen=True)
+class Kick:
+    """Execute a kick. ``name`` is the kick list entry; ``decision`` what led to it (if any)."""
+
+    command: KickCommand
+    name: str
+    reason: str = ""
+    decision: Any = None
+
+
+@dataclass(frozen=True)
+class Wait:
+    """Stand still this cycle."""
+
+    reason: str = ""
+
+
+Action = Approach | Circle | Kick | Wait
+
+
+class Strategy:
+    """Base class: parameters as constructor keywords, ``get_params``, ``reset``, ``decide``."""
+
+    name: str = ""
+
+    def get_params(self) -> dict[str, Any]:
+        """The constructor keywords and their (unchanged) values."""
+        sig = inspect.signature(type(self).__init__)
+        return {
+            k: getattr(self, k)
+            for k, p in sig.parameters.items()
+            if k != "self" and p.kind in (p.KEYWORD_ONLY, p.POSITIONAL_OR_KEYWORD)
+        }
+
+    def reset(self, rng=None) -> None:
+        """Start an episode; ``rng`` is the only randomness a strategy may use."""
+        self.rng = rng
+
+    def decide(self, observation: Observation) -> Action:  # pragma: no cover - interface
+        raise NotImplementedError
+
+    def __repr__(self) -> str:
+        args = ", ".join(f"{k}={v!r}" for k, v in self.get_params().items())
+        return f"{type(self).__name__}({args})"
+
+
+# --- registry --------------------------------------------------------------------------------
+STRATEGY_REFS: dict[str, str] = {
+    "first_valid": "kicksim.strategies.game:FirstValidKick",
+    "best_valid": "kicksim.strategies.game:BestValidKick",
+    "sampling": "kicksim.strategies.game:SamplingKick",
+}
+"""Strategy name -> lazy ``"module:Class"`` reference. Other areas add their own entries."""
+
+
+def strategy_names() -> list[str]:
+    return sorted(STRATEGY_REFS)
+
+
+def register_strategy(name: str, ref: str) -> None:
+    """Add a strategy by lazy reference; re-registering a name with another reference is an error."""
+    old = STRATEGY_REFS.get(name)
+    if old is not None and old != ref:
+        raise ValueError(f"strategy {name!r} is already registered as {old}")
+    STRATEGY_REFS[name] = ref
+
+
+def strategy_class(name: str) -> type[Strategy]:
+    from kicksim.experiment.registry import resolve
+    from kicksim.experiment.schema import did_you_mean
+
+    if name not in STRATEGY_REFS:
+        raise KeyError(
+            f"unknown strategy {name!r}{did_you_mean(name, STRATEGY_REFS)}; known: {', '.join(strategy_names())}"
+        )
+    return resolve(STRATEGY_REFS[name])
+
+
+def make_strategy(name: str, **params) -> Strategy:
+    """Build a registered strategy with the given constructor keywords."""
+    return strategy_class(name)(**params)

@@ -1,0 +1,529 @@
+"""Game kick strategies of the paper's Section III: Algorithm 1 ("first_valid") and two
+alternatives behind the same interface ("best_valid", "sampling").
+
+All three share ``approach_ball_arc_to_goal``: walk to the ball; once within
+``max_distance_from_ball_m`` (Algorithm 1's MAX_DISTANCE_FROM_BALL) circle it at
+``kick_offset_m`` so that the robot -> ball direction turns towards the centre of the target goal,
+and evaluate the kick list every cycle. After ``circle_timeout_s`` at the ball without a kick the
+short kick is executed (Algorithm 1, line 20).
+
+Checking a kick (Algorithm 1, lines 9-11): the landing points at ``+r`` and ``-r`` heading error,
+
+    r_theta_sigma = sigma_multiplier * sqrt(sigma_theta_localization^2 + kick_heading_sigma^2),
+
+must both be valid in the kick region (:class:`kicksim.core.region.KickRegion`). The kick's own
+heading spread ``kick_heading_sigma_deg`` should match the kick outcome model used (5 deg for the
+default parametric model). ``heading_check``: ``"arc"`` (default) requires, besides the paper's two
+points, every landing point between them to be valid (computed exactly from the region's boundary
+crossings, :meth:`KickRegion.arc_reason`). The region is not convex (opponent shadows, goal mouth),
+so two valid ends can straddle an invalid middle - a kick straight at a keeper whose two landing
+points pass either side of it. With ``"arc"`` a larger r_theta_sigma never validates more kicks and
+kicks at an opponent are always rejected (the paper's Fig. 4, kicks 2 and 5); ``"two_point"`` is
+the literal two-point check of Algorithm 1.
+
+* ``FirstValidKick`` (Algorithm 1): the first kick of Table III whose two landing points are valid.
+* ``BestValidKick``: evaluates all kicks and takes the valid one with the most progress (nominal
+  landing point, a goal counting as the full distance to the goal).
+* ``SamplingKick``: draws ``samples`` outcomes per kick from a kick outcome model (with heading
+  error drawn from the localization sigma) and takes the kick with the best mean score, if that
+  mean is at least ``min_expected_score_m``. Scores in metres of progress towards the goal centre;
+  a goal scores ``goal_value_m``, a ball behind an opponent ``-blocked_penalty_m``, an own goal
+  ``-own_goal_penalty_m``, a ball out the progress of the referee's placement minus ``out_penalty_m``.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import NamedTuple
+
+from kicksim.core.field import Field
+from kicksim.core.geometry import Pose2D
+from kicksim.core.region import KICK_ENGINE_LIMIT, Gaps, KickRegion, RegionParams
+from kicksim.outcome.base import (
+    KICK_INSIDE_MAX_DEG,
+    KICK_OUTSIDE_MAX_DEG,
+    KickCommand,
+    KickContext,
+)
+from kicksim.strategies.base import Approach, Circle, Kick, Observation, Strategy, Wait
+from kicksim.strategies.kick_list import SHORT_KICK, TABLE_III, KickChoice
+
+_TWO_PI = 2.0 * math.pi
+_HEADING_LIMIT = math.radians(KICK_OUTSIDE_MAX_DEG) + 1e-9
+_INSIDE_LIMIT = math.radians(KICK_INSIDE_MAX_DEG)
+_TIMER_RESET_DISTANCE_M = 1.0  # farther from the ball than this, the circling timer restarts
+
+
+def _wrap(a: float) -> float:
+    return (a + math.pi) % _TWO_PI - math.pi
+
+
+def leg_for(heading_rad: float) -> str | None:
+    """The leg that realises a relative heading: beyond 10 deg to one side only the leg on that
+    side can (30 deg outside, 10 deg inside); within +-10 deg the engine chooses (None)."""
+    if heading_rad > _INSIDE_LIMIT:
+        return "left"
+    if heading_rad < -_INSIDE_LIMIT:
+        return "right"
+    return None
+
+
+class Candidate(NamedTuple):
+    """One kick of the list as evaluated from one situation (inspectable, JSON-ready)."""
+
+    index: int
+    name: str
+    distance_m: float
+    heading_rad: float  # relative to the robot
+    world_heading_rad: float
+    left_xy: tuple[float, float]  # landing point at +r_theta_sigma
+    right_xy: tuple[float, float]  # landing point at -r_theta_sigma
+    left_reason: str | None
+    right_reason: str | None
+    arc_reason: str | None  # a landing point between the two ends (heading_check "arc")
+    engine_ok: bool
+    progress_m: float
+    expected_score_m: float = math.nan
+
+    @property
+    def valid(self) -> bool:
+        return (self.engine_ok and self.left_reason is None and self.right_reason is None
+                and self.arc_reason is None)
+
+    @property
+    def reason(self) -> str | None:
+        if not self.engine_ok:
+            return KICK_ENGINE_LIMIT
+        return self.left_reason or self.right_reason or self.arc_reason
+
+    def to_dict(self) -> dict:
+        d = {
+            "index": self.index,
+            "name": self.name,
+            "distance_m": self.distance_m,
+            "heading_deg": math.degrees(self.heading_rad),
+            "world_heading_deg": math.degrees(self.world_heading_rad),
+            "landing_left": list(self.left_xy),
+            "landing_right": list(self.right_xy),
+            "valid": self.valid,
+            "reason": self.reason,
+            "reason_left": self.left_reason,
+            "reason_right": self.right_reason,
+            "progress_m": self.progress_m,
+        }
+        if self.arc_reason is not None:
+            d["reason_between"] = self.arc_reason
+        if not math.isnan(self.expected_score_m):
+            d["expected_score_m"] = self.expected_score_m
+        return d
+
+
+class Decision(NamedTuple):
+    """The outcome of one evaluation of the kick list."""
+
+    chosen: str | None
+    why: str
+    candidates: tuple[Candidate, ...]
+    ball_xy: tuple[float, float]
+    robot: tuple[float, float, float]  # believed (x, y, theta)
+    sigma_theta_rad: float  # localization part
+    r_sigma_rad: float  # r_theta_sigma used for the two landing points
+    gaps: Gaps
+    opponents: tuple[tuple[float, float], ...]  # the opponents that counted
+
+    @property
+    def chosen_candidate(self) -> Candidate | None:
+        for c in self.candidates:
+            if c.name == self.chosen:
+                return c
+        return None
+
+    def to_dict(self) -> dict:
+        g = self.gaps
+        return {
+            "chosen": self.chosen,
+            "why": self.why,
+            "ball": list(self.ball_xy),
+            "robot": {"x_m": self.robot[0], "y_m": self.robot[1], "theta_deg": math.degrees(self.robot[2])},
+            "sigma_theta_deg": math.degrees(self.sigma_theta_rad),
+            "r_theta_sigma_deg": math.degrees(self.r_sigma_rad),
+            "opponents": [list(o) for o in self.opponents],
+            "gaps": {
+                "left_post_bearing_deg": math.degrees(g.left_post_bearing),
+                "right_post_bearing_deg": math.degrees(g.right_post_bearing),
+                "opponent_bearing_deg": None if g.opponent_bearing is None else math.degrees(g.opponent_bearing),
+                "large_gap_deg": math.degrees(g.large_gap),
+                "small_gap_deg": math.degrees(g.small_gap),
+                "large_gap_heading_deg": math.degrees(g.large_heading),
+                "small_gap_heading_deg": math.degrees(g.small_heading),
+                "large_gap_side": g.large_side,
+            },
+            "candidates": [c.to_dict() for c in self.candidates],
+        }
+
+
+def progress(region: KickRegion, bx: float, by: float, px: float, py: float) -> float:
+    """Metres the ball gets closer to the centre of the target goal line (a goal: all of it)."""
+    gx = region.field.half_length
+    d0 = math.hypot(gx - bx, by)
+    if region.enters_goal(bx, by, px, py):
+        return d0
+    return d0 - math.hypot(gx - px, py)
+
+
+def evaluate_kicks(
+    region: KickRegion,
+    bx: float,
+    by: float,
+    theta: float,
+    r_sigma: float,
+    opponents=(),
+    kicks: tuple[KickChoice, ...] = TABLE_III,
+    *,
+    gaps: Gaps | None = None,
+    first_only: bool = False,
+    arc: bool = True,
+) -> tuple[list[Candidate], Gaps]:
+    """Evaluate the kick list from a ball at (bx, by) with the robot believed to face ``theta``.
+
+    ``opponents``: (x, y) of the opponents that count. With ``first_only`` the evaluation stops
+    at the first valid kick (Algorithm 1's ``break``). With ``arc`` a kick whose two landing
+    points are valid is also checked at every heading between them.
+    """
+    if gaps is None:
+        gaps = region.gaps(bx, by, opponents)
+    shooting, corner = region.in_shooting_radius(bx, by), region.in_corner(bx, by)
+    check_from = region.check_from
+
+    def check(bx, by, px, py, opponents):
+        return check_from(bx, by, px, py, opponents, shooting, corner)
+
+    enters_goal = region.enters_goal
+    cos, sin, hypot = math.cos, math.sin, math.hypot
+    gx = region.field.half_length
+    d0 = hypot(gx - bx, by)
+    out: list[Candidate] = []
+    for i, k in enumerate(kicks):
+        if k.gap is None:
+            h = k.heading_rad
+        else:
+            h = _wrap((gaps.large_heading if k.gap == "large" else gaps.small_heading) - theta)
+        engine_ok = -_HEADING_LIMIT <= h <= _HEADING_LIMIT
+        w = theta + h
+        d = k.distance_m
+        wl, wr = w + r_sigma, w - r_sigma
+        lx, ly = bx + d * cos(wl), by + d * sin(wl)
+        rx, ry = bx + d * cos(wr), by + d * sin(wr)
+        if engine_ok:
+            lr = check(bx, by, lx, ly, opponents)
+            rr = check(bx, by, rx, ry, opponents) if lr is None or not first_only else None
+        else:
+            lr = rr = None
+            if not first_only:
+                lr = check(bx, by, lx, ly, opponents)
+                rr = check(bx, by, rx, ry, opponents)
+        nx, ny = bx + d * cos(w), by + d * sin(w)
+        ar = None
+        if arc and lr is None and rr is None and (engine_ok or not first_only):
+            ar = region.arc_reason(bx, by, d, w, r_sigma, opponents)
+        prog = d0 if enters_goal(bx, by, nx, ny) else d0 - hypot(gx - nx, ny)
+        c = Candidate(i, k.name, d, h, w, (lx, ly), (rx, ry), lr, rr, ar, engine_ok, prog)
+        out.append(c)
+        if first_only and c.valid:
+            break
+    return out, gaps
+
+
+class _ArcToGoalStrategy(Strategy):
+    """Shared approach_ball_arc_to_goal, circling timer and kick evaluation."""
+
+    def _setup(self):
+        if self.heading_check not in ("arc", "two_point"):
+            raise ValueError(f"heading_check must be 'arc' or 'two_point', not {self.heading_check!r}")
+        self._field = self.field if self.field is not None else Field()
+        self._region = KickRegion(self.region if self.region is not None else RegionParams(), self._field)
+        self._kick_sigma = math.radians(self.kick_heading_sigma_deg)
+        self._timeout = self.circle_timeout_s
+        self._at_ball_since: float | None = None
+        self.last_decision: Decision | None = None
+        self.rng = None
+
+    @property
+    def kick_region(self) -> KickRegion:
+        return self._region
+
+    def reset(self, rng=None) -> None:
+        self.rng = rng
+        self._at_ball_since = None
+        self.last_decision = None
+
+    def r_sigma(self, sigma_theta: float) -> float:
+        """r_theta_sigma: localization and kick heading spread combined (root sum of squares)."""
+        return self.sigma_multiplier * math.sqrt(sigma_theta * sigma_theta + self._kick_sigma * self._kick_sigma)
+
+    def goal_heading(self, bx: float, by: float) -> float:
+        return math.atan2(-by, self._field.half_length - bx)
+
+    def evaluate(self, obs: Observation, *, all_candidates: bool = True) -> Decision:
+        """Evaluate the kick list for this observation (the robot's belief); the strategy's rule
+        picks ``chosen``. Needs ``obs.ball_xy``."""
+        bx, by = obs.ball_xy
+        rb = obs.robot
+        sig = rb.sigma_theta
+        r = self.r_sigma(sig)
+        opps = tuple(self._region.active_opponents(obs.opponents, obs.t_s))
+        cands, gaps = self._evaluate(bx, by, rb.theta, r, opps, all_candidates)
+        chosen, why = self._choose(cands)
+        return Decision(chosen, why, tuple(cands), (bx, by), (rb.x, rb.y, rb.theta), sig, r, gaps, opps)
+
+    def _evaluate(self, bx, by, theta, r, opps, all_candidates):
+        return evaluate_kicks(self._region, bx, by, theta, r, opps, first_only=not all_candidates,
+                              arc=self.heading_check == "arc")
+
+    def _choose(self, cands: list[Candidate]) -> tuple[str | None, str]:
+        raise NotImplementedError
+
+    def decide(self, obs: Observation):
+        if obs.ball_xy is None:
+            return Wait("ball position unknown")
+        bx, by = obs.ball_xy
+        rb = obs.robot
+        dist = math.hypot(bx - rb.x, by - rb.y)
+        if dist > self.max_distance_from_ball_m:
+            if dist > _TIMER_RESET_DISTANCE_M:
+                self._at_ball_since = None
+            ux, uy = (bx - rb.x) / dist, (by - rb.y) / dist
+            off = self.kick_offset_m
+            lim_x = self._field.carpet_half_length - 0.1
+            lim_y = self._field.carpet_half_width - 0.1
+            tx = max(-lim_x, min(lim_x, bx - off * ux))
+            ty = max(-lim_y, min(lim_y, by - off * uy))
+            target = Pose2D(tx, ty, math.atan2(uy, ux))
+            return Approach(target, "walking to the ball")
+        if self._at_ball_since is None:
+            self._at_ball_since = obs.t_s
+        dec = self.evaluate(obs, all_candidates=False)
+        self.last_decision = dec
+        cand = dec.chosen_candidate
+        if cand is not None:
+            self._at_ball_since = None
+            cmd = KickCommand(cand.distance_m, cand.heading_rad, leg_for(cand.heading_rad))
+            return Kick(cmd, cand.name, dec.why, dec)
+        if obs.t_s - self._at_ball_since >= self._timeout:
+            self._at_ball_since = None
+            cmd = KickCommand(SHORT_KICK.distance_m, SHORT_KICK.heading_rad, None)
+            return Kick(cmd, SHORT_KICK.name, "circling timeout", dec)
+        return Circle((bx, by), self.kick_offset_m, self.goal_heading(bx, by), "no valid kick yet")
+
+
+class FirstValidKick(_ArcToGoalStrategy):
+    """Algorithm 1 of the paper: the first kick of Table III whose two landing points are valid."""
+
+    name = "first_valid"
+
+    def __init__(
+        self,
+        *,
+        region: RegionParams | None = None,
+        field: Field | None = None,
+        max_distance_from_ball_m: float = 0.30,
+        kick_offset_m: float = 0.18,
+        circle_timeout_s: float = 8.0,
+        kick_heading_sigma_deg: float = 5.0,
+        sigma_multiplier: float = 1.0,
+        heading_check: str = "arc",
+    ):
+        self.region = region
+        self.field = field
+        self.max_distance_from_ball_m = max_distance_from_ball_m
+        self.kick_offset_m = kick_offset_m
+        self.circle_timeout_s = circle_timeout_s
+        self.kick_heading_sigma_deg = kick_heading_sigma_deg
+        self.sigma_multiplier = sigma_multiplier
+        self.heading_check = heading_check
+        self._setup()
+
+    def _choose(self, cands):
+        for c in cands:
+            if c.valid:
+                return c.name, "first valid kick of the list"
+        return None, "no kick has both landing points valid"
+
+
+class BestValidKick(_ArcToGoalStrategy):
+    """Evaluate every kick; take the valid one with the most progress towards the goal."""
+
+    name = "best_valid"
+
+    def __init__(
+        self,
+        *,
+        region: RegionParams | None = None,
+        field: Field | None = None,
+        max_distance_from_ball_m: float = 0.30,
+        kick_offset_m: float = 0.18,
+        circle_timeout_s: float = 8.0,
+        kick_heading_sigma_deg: float = 5.0,
+        sigma_multiplier: float = 1.0,
+        heading_check: str = "arc",
+    ):
+        self.region = region
+        self.field = field
+        self.max_distance_from_ball_m = max_distance_from_ball_m
+        self.kick_offset_m = kick_offset_m
+        self.circle_timeout_s = circle_timeout_s
+        self.kick_heading_sigma_deg = kick_heading_sigma_deg
+        self.sigma_multiplier = sigma_multiplier
+        self.heading_check = heading_check
+        self._setup()
+
+    def _evaluate(self, bx, by, theta, r, opps, all_candidates):
+        return evaluate_kicks(self._region, bx, by, theta, r, opps, first_only=False,
+                              arc=self.heading_check == "arc")
+
+    def _choose(self, cands):
+        best = None
+        for c in cands:
+            if c.valid and (best is None or c.progress_m > best.progress_m):
+                best = c
+        if best is None:
+            return None, "no kick has both landing points valid"
+        return best.name, "valid kick with the most progress"
+
+
+class SamplingKick(_ArcToGoalStrategy):
+    """Monte Carlo choice: ``samples`` outcomes per kick from a kick outcome model, best mean score."""
+
+    name = "sampling"
+
+    def __init__(
+        self,
+        *,
+        kick_model=None,
+        samples: int = 16,
+        goal_value_m: float = 6.0,
+        out_penalty_m: float = 1.0,
+        blocked_penalty_m: float = 1.0,
+        own_goal_penalty_m: float = 10.0,
+        min_expected_score_m: float = 0.5,
+        region: RegionParams | None = None,
+        field: Field | None = None,
+        max_distance_from_ball_m: float = 0.30,
+        kick_offset_m: float = 0.18,
+        circle_timeout_s: float = 8.0,
+        kick_heading_sigma_deg: float = 5.0,
+        sigma_multiplier: float = 1.0,
+        heading_check: str = "arc",
+    ):
+        if samples < 1:
+            raise ValueError(f"samples must be >= 1, got {samples}")
+        self.kick_model = kick_model
+        self.samples = samples
+        self.goal_value_m = goal_value_m
+        self.out_penalty_m = out_penalty_m
+        self.blocked_penalty_m = blocked_penalty_m
+        self.own_goal_penalty_m = own_goal_penalty_m
+        self.min_expected_score_m = min_expected_score_m
+        self.region = region
+        self.field = field
+        self.max_distance_from_ball_m = max_distance_from_ball_m
+        self.kick_offset_m = kick_offset_m
+        self.circle_timeout_s = circle_timeout_s
+        self.kick_heading_sigma_deg = kick_heading_sigma_deg
+        self.sigma_multiplier = sigma_multiplier
+        self.heading_check = heading_check
+        self._setup()
+        if kick_model is None:
+            from kicksim.outcome.parametric import ParametricKickModel
+
+            self._model = ParametricKickModel()
+        else:
+            self._model = kick_model
+        self._context = KickContext()
+        self._sigma_loc = 0.0
+
+    def evaluate(self, obs: Observation, *, all_candidates: bool = True) -> Decision:
+        self._sigma_loc = obs.robot.sigma_theta
+        return super().evaluate(obs, all_candidates=True)
+
+    def _evaluate(self, bx, by, theta, r, opps, all_candidates):
+        if self.rng is None:
+            raise RuntimeError("SamplingKick needs reset(rng) with a numpy Generator before deciding")
+        cands, gaps = evaluate_kicks(self._region, bx, by, theta, r, opps, first_only=False,
+                                     arc=self.heading_check == "arc")
+        scored = []
+        for c in cands:
+            s = self.expected_score(bx, by, theta, c, opps) if c.engine_ok else math.nan
+            scored.append(c._replace(expected_score_m=s))
+        return scored, gaps
+
+    def score(self, bx: float, by: float, px: float, py: float, opps) -> float:
+        """Score (m) of a ball kicked from (bx, by) coming to rest at (px, py)."""
+        f = self._field
+        reg = self._region
+        gx = f.half_length
+        crossing = f.first_out_crossing(bx, by, px, py)
+        if crossing is not None:
+            line, cx, cy = crossing
+            mouth = abs(cy) <= f.post_inner_y - f.spec.ball_radius_m
+            if line == "end_opponent" and mouth:
+                if opps and reg.shadowed(bx, by, cx, cy, opps):
+                    return -self.blocked_penalty_m
+                return self.goal_value_m
+            if line == "end_own" and mouth:
+                return -self.own_goal_penalty_m
+            place = f.place_out_ball(line, cx, cy, kicker_x=bx)
+            return (math.hypot(gx - bx, by) - math.hypot(gx - place.x, place.y)) - self.out_penalty_m
+        if opps and reg.shadowed(bx, by, px, py, opps):
+            return -self.blocked_penalty_m
+        return math.hypot(gx - bx, by) - math.hypot(gx - px, py)
+
+    def expected_score(self, bx: float, by: float, theta: float, c: Candidate, opps) -> float:
+        rng = self.rng
+        cmd = KickCommand(c.distance_m, c.heading_rad, leg_for(c.heading_rad))
+        errs = rng.standard_normal(self.samples) * self._sigma_loc
+        total = 0.0
+        for e in errs:
+            res = self._model.sample(cmd, self._context, rng)
+            a = theta + float(e)
+            ca, sa = math.cos(a), math.sin(a)
+            px = bx + ca * res.rest_dx_m - sa * res.rest_dy_m
+            py = by + sa * res.rest_dx_m + ca * res.rest_dy_m
+            total += self.score(bx, by, px, py, opps)
+        return total / self.samples
+
+    def _choose(self, cands):
+        best = None
+        for c in cands:
+            if c.engine_ok and (best is None or c.expected_score_m > best.expected_score_m):
+                best = c
+        if best is None:
+            return None, "no kick the engine can realise"
+        if best.expected_score_m < self.min_expected_score_m:
+            return None, f"best expected score {best.expected_score_m:.2f} m below the threshold"
+        return best.name, "highest expected score"
+
+
+def strategy_from_config(strategy: dict, region: dict | None = None, *, field: Field | None = None,
+                         kick_model=None):
+    """A game strategy from validated ``[strategy]`` and ``[region]`` tables (config units).
+
+    Keys a strategy does not take (the sampling keys for first_valid, say) are ignored;
+    ``kick_model`` is passed to the sampling strategy only.
+    """
+    import inspect
+
+    from kicksim.strategies.base import strategy_class
+
+    cfg = dict(strategy)
+    name = cfg.pop("name", "first_valid")
+    cls = strategy_class(name)
+    accepted = set(inspect.signature(cls.__init__).parameters) - {"self"}
+    kw = {k: v for k, v in cfg.items() if k in accepted}
+    if "region" in accepted:
+        kw["region"] = RegionParams.from_config(region) if region else RegionParams()
+    if "field" in accepted and field is not None:
+        kw["field"] = field
+    if "kick_model" in accepted:
+        kw["kick_model"] = kick_model
+    return cls(**kw)
