@@ -1,0 +1,119 @@
+"""kicksim kick: one physics kick of the Nao on a carpet, printed as JSON."""
+
+from __future__ import annotations
+
+NAME = "kick"
+HELP = "simulate one kick in PyBullet and print the result as JSON"
+DESCRIPTION = (
+    "Simulate one kick of the Nao (paper Section II: Table I's state machine) in PyBullet and "
+    "print the result as JSON: commanded distance/angle/leg, the ball's rest position relative to "
+    "its start, achieved distance and heading, contact, fall, times per state. Headings in degrees, "
+    "positive to the left."
+)
+
+
+def add_arguments(p) -> None:
+    p.add_argument("--distance", type=float, required=True, metavar="M",
+                   help="commanded distance in metres (0.5-3.5)")
+    p.add_argument("--angle", type=float, default=0.0, metavar="DEG",
+                   help="commanded heading in degrees, left positive (10 deg inside to 30 deg "
+                        "outside the kicking leg)")
+    p.add_argument("--leg", choices=("left", "right"), default=None,
+                   help="kicking leg (default: chosen in Check Ball)")
+    p.add_argument("--surface", default="competition_carpet", metavar="NAME",
+                   help="surface preset in configs/surfaces (default: competition_carpet)")
+    p.add_argument("--variant", default="v33", metavar="NAME", help="Nao variant: v33 (2010) or v5")
+    p.add_argument("--seed", type=int, default=0, help="random seed of the perception noise")
+    p.add_argument("--perception-noise", type=float, default=0.0, metavar="M",
+                   help="std. dev. of the Check Ball ball estimate in metres (default 0)")
+    p.add_argument("--interpolation-time", type=float, default=None, metavar="S",
+                   help="Kick-state interpolation time in seconds (default: from the calibration)")
+    p.add_argument("--render", default=None, metavar="OUT",
+                   help="draw the kick: OUT.gif (animated) or OUT.png (numbered frames)")
+
+
+def _check(args):
+    import math
+
+    from kicksim.errors import UserError
+    from kicksim.outcome.base import (
+        INTERPOLATION_TIME_MAX_S,
+        INTERPOLATION_TIME_MIN_S,
+        KICK_DISTANCE_MAX_M,
+        KICK_DISTANCE_MIN_M,
+    )
+    from kicksim.robot.constants import VARIANTS
+    from kicksim.sim.surfaces import surface_names
+
+    if not (math.isfinite(args.distance) and KICK_DISTANCE_MIN_M <= args.distance <= KICK_DISTANCE_MAX_M):
+        raise UserError(f"--distance: expected {KICK_DISTANCE_MIN_M}-{KICK_DISTANCE_MAX_M} m, got {args.distance}")
+    if not (math.isfinite(args.angle) and -30.0 <= args.angle <= 30.0):
+        raise UserError(f"--angle: expected -30 to 30 deg, got {args.angle}")
+    if args.variant not in VARIANTS:
+        raise UserError(f"--variant: expected one of {', '.join(VARIANTS)}, got {args.variant!r}")
+    if args.surface not in surface_names():
+        raise UserError(f"--surface: no preset {args.surface!r} (known: {', '.join(surface_names())})")
+    if not (math.isfinite(args.perception_noise) and 0.0 <= args.perception_noise <= 0.2):
+        raise UserError(f"--perception-noise: expected 0-0.2 m, got {args.perception_noise}")
+    t = args.interpolation_time
+    if t is not None and not (INTERPOLATION_TIME_MIN_S <= t <= INTERPOLATION_TIME_MAX_S):
+        raise UserError(f"--interpolation-time: expected {INTERPOLATION_TIME_MIN_S}-"
+                        f"{INTERPOLATION_TIME_MAX_S} s, got {t}")
+    if args.render is not None and not args.render.lower().endswith((".gif", ".png")):
+        raise UserError(f"--render: expected a file name ending in .gif or .png, got {args.render!r}")
+    if args.leg is not None:
+        from kicksim.robot.kick_engine import heading_in_envelope
+
+        if not heading_in_envelope(math.radians(args.angle), args.leg):
+            raise UserError(f"--angle {args.angle:g} is outside the {args.leg} leg's envelope "
+                            "(10 deg to its inside, 30 deg to its outside)")
+
+
+def result_json(command, result, angle_deg: float | None = None) -> dict:
+    import math
+
+    angle = command.heading_deg if angle_deg is None else angle_deg
+    return {
+        "commanded": {"distance_m": command.distance_m, "angle_deg": angle,
+                      "leg": command.leg},
+        "rest_dx_m": result.rest_dx_m,
+        "rest_dy_m": result.rest_dy_m,
+        "distance_m": result.distance_m,
+        "heading_deg": math.degrees(result.heading_rad),
+        "contact": result.contact,
+        "fell": result.fell,
+        "elapsed_s": result.elapsed_s,
+        "interpolation_time_s": result.interpolation_time_s,
+        "leg": result.leg,
+        "state_times_s": dict(result.state_times_s),
+    }
+
+
+def run(args) -> int:
+    import json
+    import math
+    import sys
+
+    _check(args)
+    from kicksim.experiment.seeding import streams_for
+    from kicksim.outcome.base import KickCommand, KickContext
+    from kicksim.outcome.physics import PhysicsKickModel
+
+    model = PhysicsKickModel(surface=args.surface, variant=args.variant)
+    cmd = KickCommand(distance_m=args.distance, heading_rad=math.radians(args.angle), leg=args.leg,
+                      interpolation_time_s=args.interpolation_time)
+    ctx = KickContext(surface=args.surface, perception_noise_m=args.perception_noise,
+                      robot_variant=args.variant)
+    recorder = None
+    if args.render:
+        from kicksim.sim.render import KickRecorder
+
+        recorder = KickRecorder()
+    result = model.sample(cmd, ctx, streams_for(args.seed, "kick").kick, on_frame=recorder)
+    if recorder is not None:
+        from kicksim.sim.render import write_frames
+
+        written = write_frames(recorder.frames, args.render)
+        print(f"kicksim kick: wrote {len(recorder.frames)} frames to {written}", file=sys.stderr)
+    print(json.dumps(result_json(cmd, result, args.angle), indent=2))
+    return 0

@@ -1,0 +1,585 @@
+"""The kick engine of the paper's Section II: Table I's state machine, planned then executed.
+
+Planning is pure (numpy only): from the estimated ball position, the commanded heading and leg and
+the interpolation time it builds, for each state of Table I, Cartesian targets of the torso and the
+swing sole in the kick frame (ground, between the feet, x forward) and turns them into joint
+targets at the 100 Hz of the Nao's joint controller with the closed-form leg IK (both legs share
+HipYawPitch). Joint targets are rate-limited to the motors' no-load speeds, so a swing shorter than
+the joints can follow saturates, as the paper observed below 0.05 s.
+
+Execution (:func:`execute`) drives any world object that answers in domain words (``step``,
+``robot.command``, ``foot_touches_ball`` ...; :class:`kicksim.sim.world.World`), so this module
+never imports the simulator.
+
+Geometry of a kick (Section II-B): the swing foot's *kick point* is the point of its rounded toe
+that faces the kick direction u = (cos h, sin h). Align puts it 8 cm behind the ball centre on the
+kick line; Kick moves it along the line to 4 cm in front of the original ball centre, in the
+interpolation time. Forward and side positions of the swing sole are bounded, to keep the leg away
+from IK singularities (stretched knee) and the swing foot from clipping the stance foot.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, replace
+
+import numpy as np
+
+from kicksim.robot import constants as C
+from kicksim.robot import kinematics as K
+from kicksim.robot.description import toe_centre
+
+STATES = ("check_ball", "shift_weight", "align", "kick", "move_foot_back", "place_foot_down",
+          "shift_weight_back")
+"""Table I, in order."""
+
+CONTROL_PERIOD_S = 0.01
+"""The Nao's DCM joint-command cycle (100 Hz)."""
+
+ARM_POSE = {
+    "LShoulderPitch": 1.45, "LShoulderRoll": 0.22, "LElbowYaw": -1.2, "LElbowRoll": -0.45,
+    "RShoulderPitch": 1.45, "RShoulderRoll": -0.22, "RElbowYaw": 1.2, "RElbowRoll": 0.45,
+    "LWristYaw": 0.0, "RWristYaw": 0.0, "HeadYaw": 0.0, "HeadPitch": 0.3,
+}
+"""Arms hanging beside the body, head tilted down at the ball (the fixed Check Ball pose)."""
+
+
+@dataclass(frozen=True)
+class KickEngineConfig:
+    """Timings (s) and geometry (m) of the engine. Every value is configurable."""
+
+    check_ball_s: float = 0.05
+    shift_weight_s: float = 0.45
+    align_s: float = 0.30
+    move_foot_back_s: float = 0.25
+    place_foot_down_s: float = 0.25
+    shift_weight_back_s: float = 0.40
+    settle_s: float = 0.15
+    """Time after Shift Weight Back during which a fall still counts (not a Table I state)."""
+    torso_height_m: float = 0.30
+    """Torso frame above the ground in the standard pose (legs straight: 0.333)."""
+    foot_spacing_m: float = 2 * C.HIP_OFFSET_Y
+    align_behind_m: float = 0.08
+    kick_through_m: float = 0.04
+    lift_height_m: float = 0.025
+    """Swing sole above the ground during Align and Kick (the toe then meets the ball centre)."""
+    com_forward_m: float = 0.015
+    """Centre of mass target ahead of the stance ankle (the sole's support centre is ahead of it)."""
+    com_inward_m: float = 0.005
+    """Centre of mass target this far inside the stance ankle line when standing on one foot."""
+    swing_x_min_m: float = -0.06
+    swing_x_max_m: float = 0.10
+    """Bounds of the swing sole's forward position relative to the stance sole (knee singularity)."""
+    swing_side_min_m: float = 0.083
+    swing_side_max_m: float = 0.17
+    """Bounds of the lateral distance between the sole frames (clipping the stance foot; hip roll)."""
+    knee_min_rad: float = 0.25
+    """The swing knee stays at least this bent at the Align and Kick targets (IK singularity)."""
+    joint_limit_tolerance_rad: float = 0.30
+    """Swing targets may ask a joint for this much beyond its limit; the limit clips it and the
+    sole tilts by as much (up to 17 deg: at the far end of a 30 deg outside kick the ankle roll
+    limit, 22.8 deg, cannot keep the sole level)."""
+    default_ball_x_m: float = 0.15
+    """Default ball centre ahead of the sole frames (the toe is 0.11 ahead of the ankle)."""
+    clearance_margin_m: float = 0.004
+    swing_force_scale: float = 1.0
+    """Swing-leg torque cap as a multiple of the URDF effort (1.0: published continuous efforts)."""
+    stance_force_scale: float = 1.0
+    """Stance-leg torque cap as a multiple of the motors' stall torque (short peaks under load)."""
+    position_gain: float = 0.3
+    """PyBullet position-control gain of every joint."""
+    keep_kick_line: bool = True
+    """When the joints' speed caps bind in the Kick state, put the foot back onto the kick line
+    at its capped forward progress (see ``KickPlanner._back_onto_line``)."""
+    synchronized_speed_limit: bool = False
+    """Slow a whole state down when one joint hits its speed limit (keeps the foot on its line,
+    but no swing can then be faster than the slowest joint allows)."""
+    velocity_feedforward: float = 1.0
+    """Fraction of the planned joint velocity given to the motors as a velocity target (0: none)."""
+
+    def state_durations(self, interpolation_time_s: float) -> dict[str, float]:
+        return {
+            "check_ball": self.check_ball_s, "shift_weight": self.shift_weight_s,
+            "align": self.align_s, "kick": interpolation_time_s,
+            "move_foot_back": self.move_foot_back_s, "place_foot_down": self.place_foot_down_s,
+            "shift_weight_back": self.shift_weight_back_s,
+        }
+
+    def with_options(self, **options) -> KickEngineConfig:
+        known = {f.name for f in fields(self)}
+        bad = set(options) - known
+        if bad:
+            raise ValueError(f"unknown kick engine option(s): {', '.join(sorted(bad))}")
+        return replace(self, **options)
+
+
+def other(leg: str) -> str:
+    return "right" if leg == "left" else "left"
+
+
+def side_sign(leg: str) -> float:
+    return 1.0 if leg == "left" else -1.0
+
+
+# --- Check Ball --------------------------------------------------------------------------------
+def estimate_ball(true_xy, *, noise_m: float, head_offset_m=(0.0, 0.0), correct_head_offset=True,
+                  rng: np.random.Generator | None = None) -> np.ndarray:
+    """The Check Ball estimate: camera-like Gaussian noise plus the robot's head offset.
+
+    A robot whose head is mis-calibrated by ``head_offset_m`` sees the ball shifted by it; the
+    per-robot calibration (paper, II-B) removes the shift when ``correct_head_offset``.
+    """
+    est = np.asarray(true_xy, dtype=float) + np.asarray(head_offset_m, dtype=float)
+    if noise_m > 0:
+        if rng is None:
+            raise ValueError("perception noise needs a random generator")
+        est = est + rng.normal(0.0, noise_m, size=2)
+    if correct_head_offset:
+        est = est - np.asarray(head_offset_m, dtype=float)
+    return est
+
+
+def choose_leg(heading_rad: float, ball_y_m: float | None) -> str:
+    """The leg when the command gives none: headings beyond 10 deg need the leg whose outside
+    they are on; otherwise the ball's side decides (left of centre: left leg)."""
+    inside = math.radians(10.0)
+    if heading_rad > inside:
+        return "left"
+    if heading_rad < -inside:
+        return "right"
+    if ball_y_m is None:
+        return "left" if heading_rad > 0 else "right"
+    return "left" if ball_y_m >= 0 else "right"
+
+
+def heading_in_envelope(heading_rad: float, leg: str) -> bool:
+    """Section II: 10 deg to the inside of the kicking leg to 30 deg to the outside."""
+    h = math.degrees(heading_rad) * side_sign(leg)  # positive: outside
+    return -10.0 - 1e-9 <= h <= 30.0 + 1e-9
+
+
+# --- geometry ------------------------------------------------------------------------------------
+def kick_point_offset(leg: str, heading_rad: float) -> np.ndarray:
+    """Kick point relative to the sole frame (level, unyawed foot): the toe facing u."""
+    cx, cy = toe_centre(leg)
+    return np.array([cx + C.TOE_RADIUS * math.cos(heading_rad),
+                     cy + C.TOE_RADIUS * math.sin(heading_rad)])
+
+
+def stance_sole_xy(cfg: KickEngineConfig, leg: str) -> np.ndarray:
+    """The stance (other) sole's position in the kick frame."""
+    return np.array([0.0, side_sign(other(leg)) * cfg.foot_spacing_m / 2])
+
+
+def bound_swing(cfg: KickEngineConfig, leg: str, sole_xy) -> np.ndarray:
+    """Clamp a swing sole position to the forward and side bounds."""
+    st = stance_sole_xy(cfg, leg)
+    s = side_sign(leg)
+    x = min(max(sole_xy[0], st[0] + cfg.swing_x_min_m), st[0] + cfg.swing_x_max_m)
+    lateral = (sole_xy[1] - st[1]) * s  # distance outward from the stance sole
+    lateral = min(max(lateral, cfg.swing_side_min_m), cfg.swing_side_max_m)
+    return np.array([x, st[1] + s * lateral])
+
+
+def line_targets(cfg: KickEngineConfig, leg: str, ball_xy, heading_rad: float):
+    """Swing sole positions at the end of Align and of Kick (bounded), and the unbounded kick
+    points for reference: (align_sole, kick_sole, align_point, kick_point)."""
+    u = np.array([math.cos(heading_rad), math.sin(heading_rad)])
+    ball_xy = np.asarray(ball_xy, dtype=float)
+    align_point = ball_xy - cfg.align_behind_m * u
+    kick_point = ball_xy + cfg.kick_through_m * u
+    off = kick_point_offset(leg, heading_rad)
+    return (bound_swing(cfg, leg, align_point - off), bound_swing(cfg, leg, kick_point - off),
+            align_point, kick_point)
+
+
+def default_ball_position(cfg: KickEngineConfig, leg: str, heading_rad: float) -> np.ndarray:
+    """A ball in front of the kicking foot, where a robot aligning to kick would put it: the
+    swing sole's sideways travel along the kick line is centred on the foot's standing position,
+    then shifted just enough that the whole line stays within the side bounds."""
+    s = side_sign(leg)
+    nat_y = s * (cfg.foot_spacing_m / 2)
+    st = stance_sole_xy(cfg, leg)
+    off = kick_point_offset(leg, heading_rad)
+    u = np.array([math.cos(heading_rad), math.sin(heading_rad)])
+    # sole y at the middle of the line = nat_y
+    mid = 0.5 * (cfg.kick_through_m - cfg.align_behind_m)
+    ball = np.array([cfg.default_ball_x_m, nat_y + off[1] - mid * u[1]])
+    for _ in range(2):
+        soles = [ball - cfg.align_behind_m * u - off, ball + cfg.kick_through_m * u - off]
+        lateral = [(sp[1] - st[1]) * s for sp in soles]
+        lo = cfg.swing_side_min_m + cfg.clearance_margin_m
+        hi = cfg.swing_side_max_m - cfg.clearance_margin_m
+        shift = max(0.0, lo - min(lateral)) - max(0.0, max(lateral) - hi)
+        ball = ball + np.array([0.0, s * shift])
+    return ball
+
+
+# --- plan ----------------------------------------------------------------------------------------
+@dataclass
+class StatePlan:
+    name: str
+    duration_s: float
+    targets: np.ndarray  # (ticks, 12): left leg joints then right leg joints
+    swing_sole_end: np.ndarray  # swing sole position (x, y, z) in the kick frame at the state's end
+    motion_s: float = 0.0
+    """How long the state's motion takes: its duration, or longer when the joints' speed binds."""
+
+
+@dataclass
+class KickPlan:
+    leg: str
+    heading_rad: float
+    interpolation_time_s: float
+    ball_estimate: np.ndarray
+    align_point: np.ndarray
+    kick_point: np.ndarray
+    states: list[StatePlan] = field(default_factory=list)
+    bounded: bool = False
+    """True when a bound moved the swing foot off the exact kick line."""
+
+    @property
+    def leg_joint_names(self) -> tuple[str, ...]:
+        return C.LEG_JOINTS["left"] + C.LEG_JOINTS["right"]
+
+    def kick_point_of(self, sole_xy) -> np.ndarray:
+        return np.asarray(sole_xy[:2]) + kick_point_offset(self.leg, self.heading_rad)
+
+
+def _ease(u):
+    """Smooth interpolation 0 → 1 with zero speed at both ends (cosine profile)."""
+    return 0.5 - 0.5 * np.cos(np.pi * np.clip(u, 0.0, 1.0))
+
+
+LINE_ITERATIONS = 1
+"""Passes of :meth:`KickPlanner._back_onto_line`: each re-solves and re-caps the swing, and each
+lengthens a saturated Kick state a little; one pass halves the deviation from the line."""
+REACH_BISECTIONS = 7
+"""Bisection steps of the reach bound (resolution 1/128 of the way)."""
+COM_ITERATIONS = 4
+"""Fixed-point iterations placing the centre of mass (converges to 0.1 mm in two or three)."""
+
+
+class KickPlanner:
+    """Turns (ball estimate, heading, leg, interpolation time) into a :class:`KickPlan`."""
+
+    def __init__(self, config: KickEngineConfig | None = None, variant: str = C.DEFAULT_VARIANT):
+        self.config = config or KickEngineConfig()
+        self.variant = variant
+        self._torso_cache: dict = {}
+
+    # torso position so that the centre of mass lies over a ground point -----------------------
+    def torso_for_com(self, soles: dict[str, np.ndarray], com_target_xy, torso_z: float,
+                      start_xy=None) -> np.ndarray:
+        key = (tuple(np.round(soles["left"], 6)), tuple(np.round(soles["right"], 6)),
+               tuple(np.round(com_target_xy, 6)), round(torso_z, 6))
+        hit = self._torso_cache.get(key)
+        if hit is not None:
+            return hit.copy()
+        torso = np.array([*(start_xy if start_xy is not None else com_target_xy), torso_z], float)
+        for _ in range(COM_ITERATIONS):
+            q = self._joint_angles(torso[None], soles)
+            com = torso + K.centre_of_mass(q, self.variant)
+            err = np.asarray(com_target_xy) - com[:2]
+            torso[:2] += err
+            if np.abs(err).max() < 1e-4:
+                break
+        if len(self._torso_cache) < 256:
+            self._torso_cache[key] = torso.copy()
+        return torso
+
+    def _joint_angles(self, torso: np.ndarray, soles: dict[str, np.ndarray]) -> dict[str, float]:
+        ql, qr = self.solve(torso, soles["left"][None], soles["right"][None], strict=False)
+        angles = dict(ARM_POSE)
+        angles.update(zip(C.LEG_JOINTS["left"], ql[0], strict=True))
+        angles.update(zip(C.LEG_JOINTS["right"], qr[0], strict=True))
+        return angles
+
+    @staticmethod
+    def solve(torso, left, right, strict=True):
+        """Leg joints for torso and sole positions (N, 3) in the kick frame (upright torso)."""
+        tl = K.sole_pose_from(*(np.asarray(left) - np.asarray(torso)).T)
+        tr = K.sole_pose_from(*(np.asarray(right) - np.asarray(torso)).T)
+        return K.legs_ik(tl, tr, strict=strict)
+
+    def reachable(self, leg: str, stance, swing, com_xy, torso_z: float) -> bool:
+        """The swing sole can be at ``swing`` with the centre of mass over ``com_xy``."""
+        cfg = self.config
+        st = other(leg)
+        soles = {leg: np.asarray(swing, float), st: np.asarray(stance, float)}
+        torso = self.torso_for_com(soles, com_xy, torso_z)
+        ql, qr = self.solve(torso[None], soles["left"][None], soles["right"][None], strict=False)
+        q = (ql if leg == "left" else qr)[0]
+        return bool(K.within_limits(q, leg, -cfg.joint_limit_tolerance_rad)
+                    and q[3] >= cfg.knee_min_rad)
+
+    def _reach(self, leg, stance, home, target, com_xy, torso_z) -> np.ndarray:
+        if self.reachable(leg, stance, target, com_xy, torso_z):
+            return target
+        lo, hi = 0.0, 1.0  # fraction of the way from home to target
+        for _ in range(REACH_BISECTIONS):
+            mid = 0.5 * (lo + hi)
+            if self.reachable(leg, stance, home + mid * (target - home), com_xy, torso_z):
+                lo = mid
+            else:
+                hi = mid
+        return home + lo * (target - home)
+
+    def standard_pose(self) -> dict[str, float]:
+        """Joint angles of the standard (Check Ball) pose: both feet down, centre of mass between."""
+        cfg = self.config
+        soles = self._standard_soles()
+        torso = self.torso_for_com(soles, (cfg.com_forward_m, 0.0), cfg.torso_height_m)
+        return self._joint_angles(torso, soles)
+
+    def _standard_soles(self):
+        half = self.config.foot_spacing_m / 2
+        return {"left": np.array([0.0, half, 0.0]), "right": np.array([0.0, -half, 0.0])}
+
+    def plan(self, ball_estimate, heading_rad: float, leg: str, interpolation_time_s: float) -> KickPlan:
+        cfg = self.config
+        s = side_sign(leg)
+        st_leg = other(leg)
+        soles = self._standard_soles()
+        stance = soles[st_leg]
+        swing_home = soles[leg].copy()
+        z = cfg.torso_height_m
+        align_xy, kick_xy, align_pt, kick_pt = line_targets(cfg, leg, ball_estimate, heading_rad)
+        unb_align = align_pt - kick_point_offset(leg, heading_rad)
+        unb_kick = kick_pt - kick_point_offset(leg, heading_rad)
+        bounded = bool(np.abs(align_xy - unb_align).max() > 1e-9 or np.abs(kick_xy - unb_kick).max() > 1e-9)
+        lift = cfg.lift_height_m
+        com_one_foot = (stance[0] + cfg.com_forward_m, stance[1] + s * cfg.com_inward_m)
+
+        def torso_at(swing, com_xy):
+            sl = {leg: swing, st_leg: stance}
+            return self.torso_for_com(sl, com_xy, z)
+
+        swing_lift_home = np.array([swing_home[0], swing_home[1], lift])
+        swing_align = np.array([align_xy[0], align_xy[1], lift])
+        swing_kick = np.array([kick_xy[0], kick_xy[1], lift])
+        # reach bound: pull a target towards the lifted home position until the leg reaches it
+        # with the sole level, every joint inside its limits and the knee bent (no singularity)
+        for name in ("align", "kick"):
+            target = swing_align if name == "align" else swing_kick
+            reached = self._reach(leg, stance, swing_lift_home, target, com_one_foot, z)
+            if np.abs(reached - target).max() > 1e-9:
+                bounded = True
+                if name == "align":
+                    swing_align = reached
+                else:
+                    swing_kick = reached
+        torso_std = torso_at(swing_home, (cfg.com_forward_m, 0.0))
+        torso_shift = torso_at(swing_home, com_one_foot)
+        torso_align = torso_at(swing_align, com_one_foot)
+        torso_kick = torso_at(swing_kick, com_one_foot)
+        torso_back = torso_at(swing_lift_home, com_one_foot)
+
+        # keyframes (torso, swing sole) at each state's end; the state interpolates from the last
+        keys = [
+            ("check_ball", cfg.check_ball_s, torso_std, swing_home),
+            ("shift_weight", cfg.shift_weight_s, torso_shift, swing_home),
+            ("align", cfg.align_s, torso_align, swing_align),
+            ("kick", interpolation_time_s, torso_kick, swing_kick),
+            ("move_foot_back", cfg.move_foot_back_s, torso_back, swing_lift_home),
+            ("place_foot_down", cfg.place_foot_down_s, torso_shift, swing_home),
+            ("shift_weight_back", cfg.shift_weight_back_s, torso_std, swing_home),
+        ]
+        plan = KickPlan(leg=leg, heading_rad=heading_rad, interpolation_time_s=interpolation_time_s,
+                        ball_estimate=np.asarray(ball_estimate, float), align_point=align_pt,
+                        kick_point=kick_pt, bounded=bounded)
+        prev_torso, prev_swing = torso_std, swing_home
+        q_prev = None
+        for name, dur, torso_end, swing_end in keys:
+            q, motion_s = self._state_targets(name, dur, prev_torso, torso_end, prev_swing,
+                                              swing_end, stance, leg, q_prev)
+            q_prev = q[-1]
+            plan.states.append(StatePlan(name, dur, q, np.asarray(swing_end, float), motion_s))
+            prev_torso, prev_swing = torso_end, swing_end
+        return plan
+
+
+    def _state_targets(self, name, dur, torso0, torso1, swing0, swing1, stance, leg, q_prev):
+        """Joint targets of one state at 100 Hz, and the time its motion takes.
+
+        With ``config.synchronized_speed_limit`` the whole path is slowed down uniformly when a
+        joint would have to turn faster than its no-load speed (the foot stays on its line);
+        otherwise (default) each joint is capped on its own, as the Nao's joint controllers do:
+        the swing gets faster with shorter times until every joint saturates."""
+        motion = dur
+        for _ in range(4 if self.config.synchronized_speed_limit else 1):
+            # whole control ticks; the motion follows the exact duration (the last tick holds
+            # the end), so the swing time is not rounded to 10 ms
+            n = max(1, math.ceil(motion / CONTROL_PERIOD_S - 1e-9))
+            frac = np.minimum(1.0, np.arange(1, n + 1) * CONTROL_PERIOD_S / motion)
+            u = _ease(frac)[:, None]
+            torsos = torso0 + u * (torso1 - torso0)
+            swings = swing0 + u * (swing1 - swing0)
+            if name == "align":
+                # lift first, then travel: the sole rises over the first 40 % of the state
+                uz = _ease(frac / 0.4)
+                uxy = _ease((frac - 0.2) / 0.8)
+                swings = np.column_stack([
+                    swing0[0] + uxy * (swing1[0] - swing0[0]),
+                    swing0[1] + uxy * (swing1[1] - swing0[1]),
+                    swing0[2] + uz * (swing1[2] - swing0[2]),
+                ])
+            stances = np.broadcast_to(stance, swings.shape)
+            left = swings if leg == "left" else stances
+            right = stances if leg == "left" else swings
+            ql, qr = self.solve(torsos, left, right, strict=False)
+            q = np.concatenate([K.clip_to_limits(ql, "left"), K.clip_to_limits(qr, "right")], axis=1)
+            start = q_prev if q_prev is not None else q[0]
+            speed = np.abs(np.diff(np.vstack([start, q]), axis=0)).max(axis=0) / CONTROL_PERIOD_S
+            ratio = float((speed / _VMAX).max())
+            if ratio <= 1.0 + 1e-9:
+                break
+            motion *= ratio * 1.01
+        q_lim = _rate_limit(q, q_prev)
+        if name == "kick" and self.config.keep_kick_line and len(q_lim) > 1:
+            for _ in range(LINE_ITERATIONS):
+                q_lim = self._back_onto_line(q_lim, q_prev, torso0, torso1, swing0, swing1,
+                                             stance, leg)
+        return q_lim, motion
+
+    def _back_onto_line(self, q_lim, q_prev, torso0, torso1, swing0, swing1, stance, leg):
+        """Keep a speed-limited swing on its line.
+
+        Capping each joint at its speed slows the saturated pitch joints more than the roll
+        joints, so the foot would move sideways ahead of its forward progress and meet the ball
+        off the line. Here the foot's forward progress under the caps (FK of the capped targets)
+        is kept, its position is put back onto the line at that progress, and the targets are
+        solved and capped again: the swing stays as fast as the joints allow, on the line."""
+        st = other(leg)
+        lo = 0 if leg == "left" else 6
+        so = 6 - lo
+        swing_rel = K.leg_fk(q_lim[:, lo:lo + 6], leg)[:, :3, 3]
+        stance_rel = K.leg_fk(q_lim[:, so:so + 6], st)[:, :3, 3]
+        swing_pos = np.asarray(stance)[None, :] - stance_rel + swing_rel  # kick frame, upright torso
+        line = swing1 - swing0
+        length2 = float(line @ line)
+        if length2 < 1e-12:
+            return q_lim
+        s_frac = np.clip((swing_pos - swing0) @ line / length2, 0.0, 1.0)
+        s_frac[-1] = 1.0
+        swings = swing0 + s_frac[:, None] * line
+        torsos = torso0 + s_frac[:, None] * (torso1 - torso0)
+        stances = np.broadcast_to(stance, swings.shape)
+        left = swings if leg == "left" else stances
+        right = stances if leg == "left" else swings
+        ql, qr = self.solve(torsos, left, right, strict=False)
+        q = np.concatenate([K.clip_to_limits(ql, "left"), K.clip_to_limits(qr, "right")], axis=1)
+        return _rate_limit(q, q_prev)
+
+
+_VMAX = np.array([C.JOINT_BY_NAME[n].velocity for n in C.LEG_JOINTS["left"] + C.LEG_JOINTS["right"]])
+
+
+def _rate_limit(q: np.ndarray, q_prev: np.ndarray | None) -> np.ndarray:
+    """Joint targets that move no faster than the motors' no-load speeds. When the joints cannot
+    keep up, the state lasts longer: ticks are added until its final targets are reached."""
+    if q_prev is None:
+        return q
+    step = _VMAX * CONTROL_PERIOD_S
+    out = []
+    last = q_prev
+
+    def advance(last, target):
+        # each joint capped on its own, as the Nao's joint controllers do: in a fast swing the
+        # pitch joints saturate before the roll joints and the foot's path bends a little
+        return last + np.clip(target - last, -step, step)
+
+    for i in range(len(q)):
+        last = advance(last, q[i])
+        out.append(last)
+    while np.abs(q[-1] - last).max() > 1e-12:
+        last = advance(last, q[-1])
+        out.append(last)
+    return np.array(out)
+
+
+# --- execution -------------------------------------------------------------------------------------
+@dataclass
+class Execution:
+    """What happened while the robot executed a plan."""
+
+    contact: bool = False
+    fell: bool = False
+    state_times_s: dict[str, float] = field(default_factory=dict)
+    swing_sole_at_end: dict[str, np.ndarray] = field(default_factory=dict)
+    """Swing sole pose (kick frame, 4x4) at the end of each state."""
+    trace: list[tuple[float, str]] = field(default_factory=list)
+    """(time, state) at each state entry, in order."""
+
+
+FALL_TILT_RAD = math.radians(45.0)
+
+
+def leg_forces(config: KickEngineConfig, swing_leg: str | None) -> list[float]:
+    """Torque caps of the 12 leg joints (left then right): the swing leg gets the URDF effort,
+    the stance leg the stall torque (it holds the body against the swing's reaction); with no
+    swing leg (standing) both get the stall torque."""
+    out = []
+    for leg in C.LEGS:
+        for n in C.LEG_JOINTS[leg]:
+            if leg == swing_leg:
+                out.append(config.swing_force_scale * C.JOINT_BY_NAME[n].effort)
+            else:
+                out.append(config.stance_force_scale * C.stall_torque(n))
+    return out
+
+
+def execute(world, plan: KickPlan, config: KickEngineConfig, *, on_frame=None) -> Execution:
+    """Run the plan in ``world``: command joints at 100 Hz, step the physics, watch the ball/foot
+    contact and falls. ``on_frame(world, state, t)`` is called every control tick (rendering)."""
+    robot = world.robot
+    names = plan.leg_joint_names
+    idx = [robot.joint_index[n] for n in names]
+    forces = leg_forces(config, plan.leg)
+    gains = [config.position_gain] * len(idx)
+    speeds = [C.JOINT_BY_NAME[n].velocity for n in names]
+    substeps = max(1, int(round(CONTROL_PERIOD_S / world.time_step_s)))
+    out = Execution()
+    t = 0.0
+    watch_contact = ("align", "kick", "move_foot_back")
+    tick = 0
+    q_last = plan.states[0].targets[0]
+    for st in plan.states:
+        out.trace.append((t, st.name))
+        watch = st.name in watch_contact
+        vel = np.diff(np.vstack([q_last, st.targets]), axis=0) / CONTROL_PERIOD_S
+        q_last = st.targets[-1]
+        for k in range(len(st.targets)):
+            robot.command(idx, st.targets[k].tolist(), forces, gains, speeds,
+                          (config.velocity_feedforward * vel[k]).tolist())
+            for _ in range(substeps):
+                world.step()
+                if watch and not out.contact and world.foot_touches_ball():
+                    out.contact = True
+            t += CONTROL_PERIOD_S
+            tick += 1
+            if not out.fell and tick % FALL_CHECK_TICKS == 0 and robot_fell(world):
+                out.fell = True
+            if on_frame is not None:
+                on_frame(world, st.name, t)
+        out.state_times_s[st.name] = len(st.targets) * CONTROL_PERIOD_S
+        out.swing_sole_at_end[st.name] = world.sole_in_kick_frame(plan.leg)
+    settle = int(round(config.settle_s / CONTROL_PERIOD_S))
+    for _ in range(settle):
+        for _ in range(substeps):
+            world.step()
+        t += CONTROL_PERIOD_S
+        if on_frame is not None:
+            on_frame(world, "settle", t)
+    if not out.fell and robot_fell(world):
+        out.fell = True
+    return out
+
+
+FALL_CHECK_TICKS = 2
+"""Falls are checked every 20 ms."""
+
+
+def robot_fell(world) -> bool:
+    """Torso tilted more than 45 deg, or a link other than the feet on the ground."""
+    return world.robot.torso_tilt_rad() > FALL_TILT_RAD or world.non_foot_links_on_ground()

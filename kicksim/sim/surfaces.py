@@ -1,0 +1,128 @@
+"""Carpet surfaces (``configs/surfaces/<name>.toml``) and kick calibrations (``configs/calibration``).
+
+A surface preset holds the carpet's contact and rolling parameters. The ball's rolling resistance is
+not PyBullet's ``rollingFriction`` (a torque whose effect depends on contact details and the time
+step) nor its default damping (0.04 on every body, a simulation artefact): the simulator applies it
+itself, every step, as a horizontal force opposing the ball's velocity, sized so that a ball rolling
+without slipping decelerates by
+
+    a(v) = rolling_deceleration_mps2 + rolling_drag_per_s · v
+
+(Coulomb part: the carpet pile's constant resistance; viscous part: grows with speed). Team
+simulators of 2010 used a constant 0.2-0.3 m/s²; one later used 0.5 1/s proportional to speed
+(``shared/reference/spl2010.md``; no measured SPL carpet value is known).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+from kicksim.errors import ConfigError
+from kicksim.paths import load_preset, preset_names, preset_path
+
+DEFAULT_SURFACE = "competition_carpet"
+PAPER_CALIBRATION = (-0.215, 1.824)
+"""The paper's t = a ln(d_mm) + b on the 2010 lab carpet."""
+
+
+@dataclass(frozen=True)
+class Surface:
+    """A carpet: every field has its unit in its name (m, s, m/s², 1/s or dimensionless)."""
+
+    name: str
+    rolling_deceleration_mps2: float
+    rolling_drag_per_s: float
+    lateral_friction: float
+    restitution: float
+    ball_lateral_friction: float
+    ball_restitution: float
+    foot_restitution: float
+    carpet_length_m: float
+    carpet_width_m: float
+    kick_start_x_m: float
+    description: str = ""
+
+    def deceleration(self, speed_mps: float) -> float:
+        return self.rolling_deceleration_mps2 + self.rolling_drag_per_s * speed_mps
+
+    def rest_distance(self, speed_mps: float) -> float:
+        """Distance (m) a ball rolling without slip at ``speed_mps`` covers before it stops."""
+        a0, c = self.rolling_deceleration_mps2, self.rolling_drag_per_s
+        if c <= 0:
+            return speed_mps**2 / (2 * a0)
+        if a0 <= 0:
+            return speed_mps / c
+        return speed_mps / c - a0 / c**2 * math.log1p(c * speed_mps / a0)
+
+
+_BOUNDS = {
+    "rolling_deceleration_mps2": (0.0, 5.0),
+    "rolling_drag_per_s": (0.0, 10.0),
+    "lateral_friction": (0.0, 5.0),
+    "restitution": (0.0, 1.0),
+    "ball_lateral_friction": (0.0, 5.0),
+    "ball_restitution": (0.0, 1.0),
+    "foot_restitution": (0.0, 1.0),
+    "carpet_length_m": (1.0, 100.0),
+    "carpet_width_m": (1.0, 100.0),
+    "kick_start_x_m": (-50.0, 50.0),
+}
+
+
+def load_surface(name: str = DEFAULT_SURFACE) -> Surface:
+    """The surface preset ``configs/surfaces/<name>.toml`` (table ``[surface]``)."""
+    data = load_preset("surfaces", name)
+    src = str(preset_path("surfaces", name))
+    table = data.get("surface")
+    if not isinstance(table, dict):
+        raise ConfigError("expected a [surface] table", source=src, key="surface")
+    known = {f.name for f in fields(Surface)} - {"name"}
+    values = {}
+    for k, v in table.items():
+        if k not in known:
+            raise ConfigError(f"unknown key; known: {', '.join(sorted(known))}", source=src,
+                              key=f"surface.{k}")
+        if k == "description":
+            if not isinstance(v, str):
+                raise ConfigError("expected a string", source=src, key=f"surface.{k}")
+        else:
+            if isinstance(v, bool) or not isinstance(v, int | float):
+                raise ConfigError("expected a number", source=src, key=f"surface.{k}")
+            lo, hi = _BOUNDS[k]
+            if not lo <= v <= hi:
+                raise ConfigError(f"expected a number in [{lo:g}, {hi:g}], got {v!r}", source=src,
+                                  key=f"surface.{k}")
+            v = float(v)
+        values[k] = v
+    missing = sorted(known - set(values) - {"description"})
+    if missing:
+        raise ConfigError(f"missing key(s): {', '.join(missing)}", source=src, key="surface")
+    if values["rolling_deceleration_mps2"] <= 0 and values["rolling_drag_per_s"] <= 0:
+        raise ConfigError("the ball would never stop: rolling_deceleration_mps2 or "
+                          "rolling_drag_per_s must be > 0", source=src, key="surface")
+    return Surface(name=name, **values)
+
+
+def surface_names() -> list[str]:
+    return preset_names("surfaces")
+
+
+def load_calibration(surface: str) -> tuple[float, float]:
+    """(a, b) of t = a ln(d_mm) + b for ``surface``: ``configs/calibration/<surface>.toml``'s
+    ``[calibration]`` table if the file exists, otherwise the paper's (-0.215, 1.824)."""
+    path = preset_path("calibration", surface)
+    if not path.is_file():
+        return PAPER_CALIBRATION
+    data = load_preset("calibration", surface)
+    table = data.get("calibration")
+    if not isinstance(table, dict):
+        raise ConfigError("expected a [calibration] table", source=str(path), key="calibration")
+    out = []
+    for k in ("a", "b"):
+        v = table.get(k)
+        if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+            raise ConfigError(f"expected a finite number, got {v!r}", source=str(path),
+                              key=f"calibration.{k}")
+        out.append(float(v))
+    return out[0], out[1]
