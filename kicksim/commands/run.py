@@ -9,38 +9,30 @@ results/<experiment>/<run-id>/ (manifest.json, trials/part-NNNNN.parquet, summar
 Prints the summary; the last line printed is the run directory."""
 
 
-def positive_int(text: str) -> int:
+def int_at_least(minimum: int):
+    """An argparse type: a whole number >= minimum."""
     import argparse
 
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"expected a number >= 1, got {v}")
-    return v
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        if v < minimum:
+            raise argparse.ArgumentTypeError(f"expected a number >= {minimum}, got {v}")
+        return v
 
-
-def non_negative_int(text: str) -> int:
-    import argparse
-
-    try:
-        v = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"expected a number >= 0, got {v}")
-    return v
+    return parse
 
 
 def add_arguments(p) -> None:
     p.add_argument("file", nargs="?", help="experiment TOML file (optional with --resume)")
     p.add_argument("--out", metavar="DIR", help="put the run exactly in DIR (must not exist or be empty)")
     p.add_argument("--results", metavar="DIR", default="results", help="results root (default: results)")
-    p.add_argument("--trials", type=positive_int, metavar="N", help="trials per condition (overrides experiment.trials)")
-    p.add_argument("--seed", type=non_negative_int, metavar="S", help="root seed (overrides experiment.seed)")
-    p.add_argument("--jobs", type=positive_int, metavar="N", default=None, help="worker processes (default: all cores)")
-    p.add_argument("--chunk-size", type=positive_int, metavar="N", help="trials per chunk (results do not depend on it)")
+    p.add_argument("--trials", type=int_at_least(1), metavar="N", help="trials per condition (overrides experiment.trials)")
+    p.add_argument("--seed", type=int_at_least(0), metavar="S", help="root seed (overrides experiment.seed)")
+    p.add_argument("--jobs", type=int_at_least(1), metavar="N", default=None, help="worker processes (default: all cores)")
+    p.add_argument("--chunk-size", type=int_at_least(1), metavar="N", help="trials per chunk (results do not depend on it)")
     p.add_argument("--backend", choices=["loky", "dask"], default="loky", help="local processes (loky) or a Dask cluster")
     p.add_argument("--scheduler", metavar="ADDR", help="Dask scheduler address, e.g. tcp://HOST:8786 (with --backend dask)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",

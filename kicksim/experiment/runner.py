@@ -515,6 +515,10 @@ def _execute(cfg: ExperimentConfig, store: RunStore, plan: Plan, backend: Backen
         raise
     finally:
         prog.close()
+        if status != "complete":  # an interrupt may land between writing a part and counting it
+            done = store.done_chunks()
+            manifest["chunks_done"] = sorted(done)
+            manifest["trials_done"] = counts["done"] = store.stored_trials()
         manifest["status"] = status
         manifest["ended_at"] = now_iso()
         manifest["elapsed_s"] = round(manifest.get("elapsed_s", 0.0) + time.monotonic() - t0, 3)

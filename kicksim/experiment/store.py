@@ -7,6 +7,7 @@ which chunks are done; the manifest records the same for people and tools.
 
 from __future__ import annotations
 
+import contextlib
 import datetime as dt
 import json
 import os
@@ -36,24 +37,28 @@ _VERSION_PACKAGES = (
 
 
 def now_iso() -> str:
-    return dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds")
+    return dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
+
+
+@contextlib.contextmanager
+def atomic_path(path: Path):
+    """Yield a temporary path next to ``path``; on success rename it into place, else remove it."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        yield Path(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
 
 
 def atomic_write_bytes(path: Path, data: bytes) -> None:
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
+    with atomic_path(path) as tmp, open(tmp, "wb") as f:
+        f.write(data)
+        f.flush()
+        os.fsync(f.fileno())
 
 
 def atomic_write_text(path: Path, text: str) -> None:
@@ -65,21 +70,11 @@ def atomic_write_json(path: Path, obj: Any) -> None:
 
 
 def atomic_write_frame(path: Path, df: pd.DataFrame, fmt: str = "parquet") -> None:
-    path = Path(path)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
+    with atomic_path(path) as tmp:
         if fmt == "parquet":
             df.to_parquet(tmp, index=False, engine="pyarrow")
         else:
             df.to_csv(tmp, index=False)
-        os.replace(tmp, path)
-    except BaseException:
-        try:
-            os.unlink(tmp)
-        except FileNotFoundError:
-            pass
-        raise
 
 
 def package_versions() -> dict[str, str]:
@@ -173,6 +168,12 @@ class RunStore:
             elif p.name.startswith("part-") and p.suffix == ".parquet":
                 done.add(int(p.stem.split("-")[1]))
         return done
+
+    def stored_trials(self) -> int:
+        """Rows in the finished part files (from their metadata, without reading them)."""
+        import pyarrow.parquet as pq
+
+        return sum(pq.read_metadata(self.part_path(i)).num_rows for i in self.done_chunks())
 
     def write_part(self, chunk_index: int, df: pd.DataFrame) -> None:
         atomic_write_frame(self.part_path(chunk_index), df)

@@ -3,8 +3,6 @@ from pathlib import Path
 
 import pytest
 
-from kicksim.cli import main
-
 
 @pytest.fixture
 def write_toml(tmp_path):
@@ -17,16 +15,6 @@ def write_toml(tmp_path):
     return _write
 
 
-@pytest.fixture
-def cli(capsys):
-    """Run the CLI in-process; returns (exit code, stdout, stderr)."""
-
-    def _run(*args):
-        code = main([str(a) for a in args])
-        out, err = capsys.readouterr()
-        return code, out, err
-
-    return _run
 
 
 SYNTHETIC = """

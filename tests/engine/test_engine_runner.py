@@ -15,7 +15,6 @@ from kicksim.experiment.runner import Backend, resume_run, start_run
 from kicksim.experiment.store import read_trials
 
 
-
 def _run(cfg_path, out, jobs=1, backend="loky", chunk_size=None, overrides=()):
     cfg = load_experiment(cfg_path, list(overrides), chunk_size=chunk_size)
     start_run(cfg, Backend(backend, jobs), out=out, progress=False)

@@ -6,18 +6,7 @@ import json
 
 import pytest
 
-from kicksim.cli import main
 from kicksim.strategies.kick_list import KICK_NAMES
-
-
-@pytest.fixture
-def cli(capsys):
-    def _run(*args):
-        code = main([str(a) for a in args])
-        out, err = capsys.readouterr()
-        return code, out, err
-
-    return _run
 
 
 def test_json_lists_every_candidate_and_the_choice(cli):

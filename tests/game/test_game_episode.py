@@ -15,19 +15,6 @@ from kicksim.outcome.parametric import ParametricKickModel
 from kicksim.scenarios.game import GameEpisode, Opponent, run_episode, run_trial
 from kicksim.strategies.base import Approach, Kick, Strategy, Wait
 
-
-@pytest.fixture
-def cli(capsys):
-    from kicksim.cli import main
-
-    def _run(*args):
-        code = main([str(a) for a in args])
-        out, err = capsys.readouterr()
-        return code, out, err
-
-    return _run
-
-
 EXACT = ParametricKickModel(distance_sigma_rel=0.0, heading_sigma_deg=0.0, p_miss=0.0, p_fall=0.0)
 
 
