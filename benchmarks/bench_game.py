@@ -5,8 +5,12 @@
 Decisions: Algorithm 1 on random situations (ball, believed pose, sigma, 0-3 opponents), as the
 robot runs it each cycle at the ball (stops at the first valid kick) and fully evaluated (all 11
 kicks, as `kicksim decide` shows them). Targets: 20,000 decisions/s.
-Episodes: `kicksim.scenarios.game.run_trial` with the parametric kick model in several
-configurations. Target: 200 episodes/s.
+decide() at the ball checks the list without building candidates and builds the Decision only
+when it kicks (so a situation with a valid kick is evaluated twice; while circling, once).
+Episodes: what `kicksim.scenarios.game.run_trial` does (`episode_for(...).run()`, the worker's
+episode cache included) with the parametric kick model in several configurations. Target: 200
+episodes/s. Rates are per second of this process's CPU time (steadier than wall time on a shared
+machine); wall-time rates in brackets.
 """
 
 from __future__ import annotations
@@ -20,7 +24,7 @@ import numpy as np
 from kicksim.core.belief import OpponentEstimate, PoseBelief
 from kicksim.experiment.seeding import streams_for
 from kicksim.kinds.game import KIND
-from kicksim.scenarios.game import run_trial
+from kicksim.scenarios.game import episode_for, worker_init
 from kicksim.strategies.base import Observation
 from kicksim.strategies.game import BestValidKick, FirstValidKick, SamplingKick
 
@@ -41,10 +45,11 @@ def situations(n: int, seed: int = 1) -> list[Observation]:
 
 
 def rate(fn, items) -> float:
-    t0 = time.perf_counter()
+    """Items per second of this process's CPU time (steadier than wall time on a shared machine)."""
+    t0 = time.process_time()
     for it in items:
         fn(it)
-    return len(items) / (time.perf_counter() - t0)
+    return len(items) / max(1e-9, time.process_time() - t0)
 
 
 def bench_decisions(n: int) -> None:
@@ -54,6 +59,7 @@ def bench_decisions(n: int) -> None:
     best = BestValidKick()
     print(f"decisions per second (one core, {n} random situations):")
     print(f"  first_valid, at the ball (stops at first valid)  {rate(lambda o: fv.evaluate(o, all_candidates=False), obs):10.0f}")
+    print(f"  first_valid, decide() at the ball                {rate(fv.decide, obs):10.0f}")
     print(f"  first_valid, two-point check only                {rate(lambda o: two.evaluate(o, all_candidates=False), obs):10.0f}")
     print(f"  first_valid, all 11 candidates (kicksim decide)  {rate(lambda o: fv.evaluate(o), obs):10.0f}")
     print(f"  best_valid (all 11)                              {rate(lambda o: best.evaluate(o), obs):10.0f}")
@@ -81,16 +87,21 @@ def bench_episodes(n: int) -> None:
         ("sampling, fixed noise", _params(**{"localization.mode": "fixed", "strategy.name": "sampling"})),
         ("first_valid, UKF localization", _params(**{"localization.mode": "ukf"})),
     ]
-    print(f"game episodes per second (one core, parametric kick model, {n} episodes each):")
+    print(f"game episodes per second (one core, parametric kick model, {n} episodes each;")
+    print("  CPU time of this process, wall time in brackets; frames = camera frames = decisions):")
     for label, p in configs:
         m = n if "UKF" not in label and "sampling" not in label else max(1, n // 5)
-        state = {"kick_models": {}}
-        t0 = time.perf_counter()
+        state = worker_init(p)
+        t0, w0 = time.process_time(), time.perf_counter()
         game_s = 0.0
-        for i in range(m):
-            game_s += run_trial(p, streams_for(i), state)["duration_s"]
-        el = time.perf_counter() - t0
-        print(f"  {label:<40} {m / el:8.1f} episodes/s   ({game_s / el:7.0f} s of game per s)")
+        nf = 0
+        for i in range(m):  # what run_trial does, keeping the result for its frame count
+            res = episode_for(p, streams_for(i), state).run()
+            game_s += res.row()["duration_s"]
+            nf += res.frames
+        el, wall = time.process_time() - t0, time.perf_counter() - w0
+        print(f"  {label:<36} {m / el:7.1f} episodes/s ({m / wall:6.1f})  {game_s / el:6.0f} s of game/s"
+              f"  {nf / m:5.0f} frames/episode  {1e6 * el / nf:5.1f} us/frame")
 
 
 def main() -> None:

@@ -41,9 +41,11 @@ from __future__ import annotations
 
 import math
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 from kicksim.core.field import Field
+
+_new = tuple.__new__  # builds a NamedTuple without its Python-level __new__
 
 # Reasons a landing point (or a kick) is invalid, in the order they are checked.
 SHOOTING_RADIUS = "shooting_radius"
@@ -130,8 +132,7 @@ class RegionParams:
         return out
 
 
-@dataclass(frozen=True)
-class Gaps:
+class Gaps(NamedTuple):
     """Gaps between the goal posts and an opponent standing between them, seen from the ball.
 
     Bearings are world angles (rad) from the ball. ``opponent_bearing`` is None when no opponent
@@ -224,8 +225,7 @@ class KickRegion:
                    corner: bool) -> str | None:
         """:meth:`check` with the ball's zones given (``in_shooting_radius``, ``in_corner``), for
         callers that check many landing points from one ball position."""
-        goal = self.enters_goal(bx, by, px, py)
-        if not goal:
+        if px < self._goal_reach_x or not self.enters_goal(bx, by, px, py):  # not into the goal
             if shooting:
                 return SHOOTING_RADIUS
             ay = abs(py)
@@ -381,11 +381,11 @@ class KickRegion:
         if best is None:
             side = 1.0 if by >= 0.0 else -1.0
             aim = math.atan2(side * self._aim_y - by, self._goal_x - bx)
-            return Gaps(bl, br, None, bl - br, 0.0, aim, centre, "left" if side > 0 else "right")
+            return _new(Gaps, (bl, br, None, bl - br, 0.0, aim, centre, "left" if side > 0 else "right"))
         gap_l = bl - best
         gap_r = best - br
         mid_l = 0.5 * (bl + best)
         mid_r = 0.5 * (best + br)
         if gap_l >= gap_r:
-            return Gaps(bl, br, best, gap_l, gap_r, mid_l, mid_r, "left")
-        return Gaps(bl, br, best, gap_r, gap_l, mid_r, mid_l, "right")
+            return _new(Gaps, (bl, br, best, gap_l, gap_r, mid_l, mid_r, "left"))
+        return _new(Gaps, (bl, br, best, gap_r, gap_l, mid_r, mid_l, "right"))

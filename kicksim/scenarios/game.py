@@ -13,6 +13,11 @@ Model choices (documented in docs/game_strategy.md):
 * Time steps: one control cycle (camera frame, decision, walking step) every ``dt_s``; while the
   robot walks towards a ball more than 1 m away the step is ``far_dt_s`` (coarser: nothing is
   decided there but the walking target).
+* Speed (docs/game_strategy.md, Performance): the loop keeps the true pose, the ball estimate and
+  the detections as plain floats (the ``*_xy`` / ``*_rb`` methods of the walker, perception and
+  opponent memory), takes every random number in the order of one draw per call (so a seed gives
+  the same episode as a straightforward implementation), and reuses the per-condition setup
+  within a worker (:func:`episode_for`).
 * The robot acts in its belief frame: a walking target or circling centre it computes from its
   belief is turned into a motion relative to itself, applied to the true pose.
 * Ball estimate, kept in the robot frame (moved by the odometry): a detection is accepted within
@@ -44,7 +49,9 @@ Model choices (documented in docs/game_strategy.md):
 
 from __future__ import annotations
 
+import copy
 import math
+import threading
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -55,7 +62,13 @@ from kicksim.experiment.seeding import Streams
 from kicksim.outcome.base import KickContext, make_kick_model
 from kicksim.scenarios.localization import localization_params_from, make_localizer
 from kicksim.scenarios.opponents import OpponentMemory
-from kicksim.scenarios.perception import Perception, perception_params_from
+from kicksim.scenarios.perception import (
+    BufferedDraws,
+    GeneratorDraws,
+    Perception,
+    as_draws,
+    perception_params_from,
+)
 from kicksim.scenarios.walking import Walker, walk_params_from
 from kicksim.strategies.base import Approach, Circle, Kick, Observation, Wait
 from kicksim.strategies.game import strategy_from_config
@@ -69,6 +82,16 @@ _SEARCH_NEAR_M = 0.6
 _BALL_LOST_S = 8.0
 _FIELD_MARGIN_M = 0.3
 _FAR_M = 1.0
+
+
+class _TruePose:
+    """The TRUE pose as the oracle and fixed localizers read it (``x``, ``y``, ``theta`` of a
+    :class:`Pose2D`), one mutable object updated in place each step instead of a new Pose2D."""
+
+    __slots__ = ("x", "y", "theta")
+
+    def __init__(self, x: float, y: float, theta: float):
+        self.x, self.y, self.theta = x, y, theta
 
 
 @dataclass
@@ -99,6 +122,7 @@ class EpisodeResult:
     sigma_at_kicks: list[float]
     kick_names: list[str]
     events: list[tuple[float, str, str]] = field(default_factory=list)
+    frames: int = 0  # control cycles (camera frames, decisions) run; not a row column
 
     def row(self) -> dict:
         n = self.kicks
@@ -152,8 +176,9 @@ def build_kick_model(km: dict, cache: dict | None = None):
 
 
 def worker_init(params: dict) -> dict:
-    """Per-worker state: a cache of kick outcome models (the surrogate loads a file)."""
-    return {"kick_models": {}}
+    """Per-worker state: a cache of kick outcome models (the surrogate loads a file) and of the
+    episodes' per-condition setup (see :func:`episode_for`)."""
+    return {"kick_models": {}, "episodes": {}}
 
 
 class GameEpisode:
@@ -226,23 +251,28 @@ class GameEpisode:
     def _move_opponents(self, opps: list[Opponent], ball: tuple[float, float], dt: float) -> None:
         g = self.g
         lim_y = self.field.post_inner_y - 0.1
+        bx, by = ball
         for o in opps:
-            if o.behaviour == "tracking":
-                ty = max(-lim_y, min(lim_y, ball[1]))
+            b = o.behaviour
+            if b == "tracking":
+                ty = -lim_y if by < -lim_y else (lim_y if by > lim_y else by)
                 step = g["keeper_speed_mps"] * dt
-                o.y += max(-step, min(step, ty - o.y))
-            elif o.behaviour == "chaser":
-                dx, dy = ball[0] - o.x, ball[1] - o.y
+                e = ty - o.y
+                if e != 0.0:
+                    o.y += -step if e < -step else (step if e > step else e)
+            elif b == "chaser":
+                dx, dy = bx - o.x, by - o.y
                 dist = math.hypot(dx, dy)
-                step = min(dist, g["opponent_speed_mps"] * dt)
                 if dist > 1e-9:
+                    step = min(dist, g["opponent_speed_mps"] * dt)
                     o.x += step * dx / dist
                     o.y += step * dy / dist
 
     def _taken(self, opps: list[Opponent], ball: tuple[float, float]) -> str:
         g = self.g
+        bx, by = ball
         for o in opps:
-            d = math.hypot(o.x - ball[0], o.y - ball[1])
+            d = math.hypot(o.x - bx, o.y - by)
             if o.role == "keeper" and d <= g["keeper_reach_m"]:
                 return "keeper"
             if o.behaviour == "chaser" and d <= g["take_radius_m"]:
@@ -288,56 +318,75 @@ class GameEpisode:
         f = self.field
         streams = self.streams
         rng_sens = streams.sensors
-        rng_odo = streams["odometry"]
-        rng_loc = streams["localization"]
-        rng_kick = streams.kick
+        # streams are created on first use: the kick stream at the first kick, the strategy
+        # stream only for a stochastic strategy, the localization stream not for the oracle
+        rng_loc = streams["localization"] if self.locp.mode != "oracle" else None
+        # scalar draws, in the order of one generator call per number: the camera's straight
+        # from its (shared) stream, the odometry noise - the only draws of its stream - in blocks
+        sens = GeneratorDraws(rng_sens)
+        odo_draws = BufferedDraws(streams["odometry"])
         start = self._start or self.draw_start(streams.world)
         ball = tuple(start["ball"])
         opps = [Opponent(o.role, o.behaviour, o.x, o.y) for o in start["opponents"]]
-        st = {"true": start["robot"]}
+        s0 = start["robot"]
+        # the TRUE pose as plain floats; the oracle/fixed localizers read it through true_pose_fn
+        X, Y, TH = float(s0.x), float(s0.y), float(s0.theta)
+        true_now = _TruePose(X, Y, TH)  # updated in place every step (read by the localizer)
         locp = self.locp
         mode = locp.mode
-        loc = make_localizer(mode, f, locp, rng_loc, true_pose_fn=lambda: st["true"])
-        P0 = np.diag([locp.init_sigma_xy_m ** 2, locp.init_sigma_xy_m ** 2,
-                      math.radians(locp.init_sigma_theta_deg) ** 2])
-        e0 = np.sqrt(np.diag(P0)) * rng_loc.standard_normal(3)
-        s0 = st["true"]
-        loc.reset(Pose2D(s0.x + e0[0], s0.y + e0[1], wrap_angle(s0.theta + e0[2])), P0)
-        self.walker.reset()
-        self.memory.clear()
+        loc = make_localizer(mode, f, locp, rng_loc, true_pose_fn=lambda: true_now)
+        if mode != "oracle":  # the oracle ignores the initial estimate
+            P0 = np.diag([locp.init_sigma_xy_m ** 2, locp.init_sigma_xy_m ** 2,
+                          math.radians(locp.init_sigma_theta_deg) ** 2])
+            e0 = np.sqrt(np.diag(P0)) * rng_loc.standard_normal(3)
+            loc.reset(Pose2D(s0.x + e0[0], s0.y + e0[1], wrap_angle(s0.theta + e0[2])), P0)
+        walker = self.walker
+        walker.reset()
+        memory = self.memory
+        memory.clear()
+        perception = self.perception
+        head_yaw = self.perc.head_yaw
         strategy = self.strategy
-        strategy.reset(streams.strategy)
+        strategy.reset(streams.strategy if getattr(strategy, "stochastic", True) else None)
+        decide = strategy.decide
         max_d = strategy.max_distance_from_ball_m
 
-        ball_rel = st["true"].to_local(*ball)  # the robot's ball estimate, in its own frame
+        cos, sin, hypot = math.cos, math.sin, math.hypot
+        two_pi, pi = 2.0 * math.pi, math.pi
+        c0, s0_ = cos(TH), sin(TH)
+        ex, ey = ball[0] - X, ball[1] - Y
+        ball_rel = (c0 * ex + s0_ * ey, -s0_ * ex + c0 * ey)  # the robot's ball estimate, in its own frame
         ball_seen_t = 0.0
         dt = g["dt_s"]
         far_dt = max(dt, g["far_dt_s"])
         t_end = g["time_limit_s"]
         search_after = self.perc.head_pan_period_s + 0.5
         search_since = None
+        lim_x = f.half_length + _FIELD_MARGIN_M
+        lim_y = f.half_width + _FIELD_MARGIN_M
         res = EpisodeResult("timeout", "", t_end, math.nan, 0, 0.0, 0, 0, 0, 0, 0, 0, [], ball,
                             ball, [], [])
         t = 0.0
         while t < t_end:
-            true = st["true"]
             # --- camera frame ---
             if mode == "ukf":
-                loc.update(self.perception.landmarks(true, t, rng_sens))
+                loc.update(perception.landmarks(Pose2D(X, Y, TH), t, rng_sens))
             elif mode == "fixed":
-                loc.update([])
+                loc.update(())
             belief = loc.belief()
-            bpose = belief.pose
-            det = self.perception.ball(true, ball, t, rng_sens)
+            bx_, by_, bth = belief.x, belief.y, belief.theta
+            cb, sb = cos(bth), sin(bth)
+            head = head_yaw(t)
+            det = perception.ball_rb(X, Y, TH, ball[0], ball[1], head, sens)
             if det is not None:
-                ux, uy = det.local_xy()
+                ux, uy = det[0] * cos(det[1]), det[0] * sin(det[1])
                 fresh = t - ball_seen_t > _BALL_STALE_S
                 if fresh:  # a new ball must at least lie on the field (by the belief)
-                    wx, wy = bpose.to_world(ux, uy)
-                    fresh = abs(wx) <= f.half_length + _FIELD_MARGIN_M and abs(wy) <= f.half_width + _FIELD_MARGIN_M
+                    wx, wy = bx_ + cb * ux - sb * uy, by_ + sb * ux + cb * uy
+                    fresh = abs(wx) <= lim_x and abs(wy) <= lim_y
                     accept = fresh
                 else:
-                    accept = math.hypot(ux - ball_rel[0], uy - ball_rel[1]) <= _BALL_GATE_M
+                    accept = hypot(ux - ball_rel[0], uy - ball_rel[1]) <= _BALL_GATE_M
                 if accept:
                     if fresh:
                         ball_rel = (ux, uy)
@@ -345,25 +394,30 @@ class GameEpisode:
                         ball_rel = (ball_rel[0] + _BALL_BLEND * (ux - ball_rel[0]),
                                     ball_rel[1] + _BALL_BLEND * (uy - ball_rel[1]))
                     ball_seen_t = t
-            ball_est = bpose.to_world(*ball_rel)
+            rx, ry = ball_rel
+            ball_est = (bx_ + cb * rx - sb * ry, by_ + sb * rx + cb * ry)
             if opps:
-                self.memory.observe(bpose, self.perception.robots(true, [(o.x, o.y) for o in opps], t,
-                                                                  rng_sens), t)
-            d_est = math.hypot(ball_rel[0], ball_rel[1])
+                memory.observe_rb(bx_, by_, bth, perception.robots_rb(
+                    X, Y, TH, [(o.x, o.y) for o in opps], head, sens), t)
+                seen_opps = memory.remembered_tuple(t)
+            else:
+                seen_opps = ()
+            d_est = hypot(rx, ry)
             unseen = t - ball_seen_t
-            off_field = (abs(ball_est[0]) > f.half_length + _FIELD_MARGIN_M
-                         or abs(ball_est[1]) > f.half_width + _FIELD_MARGIN_M)
+            off_field = abs(ball_est[0]) > lim_x or abs(ball_est[1]) > lim_y
             lost_sight = (unseen > search_after and (d_est <= _SEARCH_NEAR_M or off_field)) or unseen > _BALL_LOST_S
             if not lost_sight:
                 search_since = None
-            obs = Observation(t, belief, None if lost_sight else ball_est,
-                              tuple(self.memory.remembered(t)))
-            action = strategy.decide(obs)
+            obs = Observation(t, belief, None if lost_sight else ball_est, seen_opps)
+            action = decide(obs)
+            res.frames += 1
             if not lost_sight and d_est <= max_d:
                 res.time_at_ball_s += dt
-            if isinstance(action, Kick):
+            kind = type(action)
+            if kind is Kick or isinstance(action, Kick):
+                true = Pose2D(X, Y, TH)
                 outcome, ball, ball_rel, ball_seen_t, t = self._kick(
-                    action, st, ball, opps, belief, ball_rel, ball_seen_t, t, res, rng_kick)
+                    action, true, ball, opps, belief, ball_rel, ball_seen_t, t, res, streams.kick, sens)
                 if outcome:
                     res.outcome = outcome
                     res.duration_s = t
@@ -376,67 +430,85 @@ class GameEpisode:
                     break
                 continue
             # --- walk one step (in the belief frame, applied to the truth) ---
-            before = true
             step = dt
-            if isinstance(action, Approach):
+            c, s = cos(TH), sin(TH)
+            if kind is Approach or isinstance(action, Approach):
                 if d_est > _FAR_M:  # walking far from the ball: a coarser step (game.far_dt_s)
                     step = far_dt
-                rel = _relative(bpose, action.target)
-                after = self.walker.walk_to(before, _absolute(before, rel), step)
-            elif isinstance(action, Circle):
-                cx, cy = before.to_world(*bpose.to_local(*action.ball_xy))
-                heading = action.target_heading_rad + (before.theta - bpose.theta)
-                after = self.walker.circle_ball(before, (cx, cy), action.radius_m, heading, dt)
-            elif isinstance(action, Wait) and obs.ball_xy is None:
+                tgt = action.target
+                # the target relative to the belief, applied to the true pose
+                ex, ey = tgt.x - bx_, tgt.y - by_
+                lx, ly = cb * ex + sb * ey, -sb * ex + cb * ey
+                rth = (tgt.theta - bth + pi) % two_pi - pi
+                nx, ny, nth = walker.walk_to_xy(X, Y, TH, X + c * lx - s * ly, Y + s * lx + c * ly,
+                                                (TH + rth + pi) % two_pi - pi, step)
+            elif kind is Circle or isinstance(action, Circle):
+                ex, ey = action.ball_xy[0] - bx_, action.ball_xy[1] - by_
+                lx, ly = cb * ex + sb * ey, -sb * ex + cb * ey
+                heading = action.target_heading_rad + (TH - bth)
+                nx, ny, nth = walker.circle_ball_xy(X, Y, TH, X + c * lx - s * ly, Y + s * lx + c * ly,
+                                                    action.radius_m, heading, dt)
+            elif obs.ball_xy is None and isinstance(action, Wait):
                 if search_since is None:
                     search_since = t
-                after = self._search(before, bpose, t - search_since, dt)
+                nx, ny, nth = self._search_xy(X, Y, TH, bx_, by_, bth, t - search_since, dt)
             else:
-                after = self.walker.stand(before, dt)
-            st["true"] = after
-            odo = self.walker.odometry(before, after, rng_odo)
-            loc.predict(odo)
-            ball_rel = _shift(ball_rel, odo)
-            self._move_opponents(opps, ball, step)
+                nx, ny, nth = walker.stand_xy(X, Y, TH, dt)
+            odx, ody, odth = walker.odometry_xy(X, Y, TH, nx, ny, nth, *odo_draws.normal3())
+            X, Y, TH = nx, ny, nth
+            true_now.x, true_now.y, true_now.theta = X, Y, TH
+            if mode == "ukf":  # the oracle and fixed localizers ignore the odometry
+                loc.predict((odx, ody, odth))
+            # the ball estimate, moved into the frame after the motion
+            c, s = cos(odth), sin(odth)
+            qx, qy = ball_rel[0] - odx, ball_rel[1] - ody
+            ball_rel = (c * qx + s * qy, -s * qx + c * qy)
+            if opps:
+                self._move_opponents(opps, ball, step)
             t += step
-            taken = self._taken(opps, ball)
-            if taken:
-                res.outcome, res.lost_to, res.duration_s = "lost", taken, t
-                break
+            if opps:
+                taken = self._taken(opps, ball)
+                if taken:
+                    res.outcome, res.lost_to, res.duration_s = "lost", taken, t
+                    break
         if res.outcome == "timeout":
             res.duration_s = t
         res.final_ball = ball
         return res
 
-    def _search(self, pose: Pose2D, belief: Pose2D, searching_s: float, dt: float) -> Pose2D:
-        """Ball search: one full turn on the spot, then walk towards the field centre (the robot
-        aims by its belief) while the head keeps scanning."""
+    def _search_xy(self, x, y, th, bx, by, bth, searching_s: float, dt: float):
+        """Ball search from the true pose (x, y, th) with the belief (bx, by, bth): one full turn on
+        the spot, then walk towards the field centre (the robot aims by its belief) while the head
+        keeps scanning. Returns the new true (x, y, theta)."""
         rate = math.radians(self.walk.max_turn_dps)
         if searching_s * rate < 2.0 * math.pi:
-            ahead = Pose2D(pose.x, pose.y, wrap_angle(pose.theta + rate * dt))
-            return self.walker.walk_to(pose, ahead, dt)
-        cx, cy = pose.to_world(*belief.to_local(0.0, 0.0))
-        return self.walker.walk_to(pose, Pose2D(cx, cy, pose.theta), dt)
+            return self.walker.walk_to_xy(x, y, th, x, y, wrap_angle(th + rate * dt), dt)
+        # the field centre by the belief, as a true-frame target
+        c, s = math.cos(bth), math.sin(bth)
+        lx, ly = c * -bx + s * -by, -s * -bx + c * -by
+        c, s = math.cos(th), math.sin(th)
+        return self.walker.walk_to_xy(x, y, th, x + c * lx - s * ly, y + s * lx + c * ly, th, dt)
 
-    def _kick(self, action: Kick, st, ball, opps, belief, ball_rel, ball_seen_t, t,
-              res: EpisodeResult, rng):
-        """Execute a kick; returns (episode outcome or '', ball, ball estimate in the robot frame,
-        time the estimate was last confirmed, t)."""
+    def _kick(self, action: Kick, true: Pose2D, ball, opps, belief, ball_rel, ball_seen_t, t,
+              res: EpisodeResult, rng, sensors=None):
+        """Execute a kick from the TRUE pose ``true``; returns (episode outcome or '', ball, ball
+        estimate in the robot frame, time the estimate was last confirmed, t). ``sensors``: the
+        camera's draws (default: the sensors stream)."""
         g = self.g
         f = self.field
-        true = st["true"]
         cmd = action.command
         lx, ly = true.to_local(*ball)
         # Check Ball (Table I): the engine looks at the ball (head towards the estimate) and kicks
         # only if the ball it sees is in front of it within reach; otherwise it gives up
         look = math.atan2(ball_rel[1], ball_rel[0])
-        det = self.perception.ball(true, ball, t, self.streams.sensors, head_yaw=look)
-        if det is None or det.range_m > g["kick_reach_m"] or abs(det.bearing_rad) >= 0.5 * math.pi:
+        det = self.perception.ball_rb(true.x, true.y, true.theta, float(ball[0]), float(ball[1]), look,
+                                      sensors if sensors is not None else as_draws(self.streams.sensors))
+        if det is None or det[0] > g["kick_reach_m"] or abs(det[1]) >= 0.5 * math.pi:
             res.aborted_kicks += 1
             res.events.append((t, "check_ball_failed", action.name))
             t += g["check_ball_time_s"]
             if det is not None:
-                return "", ball, det.local_xy(), t, t
+                return "", ball, (det[0] * math.cos(det[1]), det[0] * math.sin(det[1])), t, t
             return "", ball, ball_rel, ball_seen_t, t
         ctx = KickContext(surface=self.context.surface, ball_x_m=lx, ball_y_m=ly)
         kr = self.kick_model.sample(cmd, ctx, rng)
@@ -513,31 +585,39 @@ class GameEpisode:
         return outcome, new_ball, est, seen, t
 
 
-def _shift(p: tuple[float, float], odo: tuple[float, float, float]) -> tuple[float, float]:
-    """A point of the robot frame, expressed in the frame after the robot moved by ``odo``."""
-    dx, dy, dth = odo
-    c, s = math.cos(dth), math.sin(dth)
-    x, y = p[0] - dx, p[1] - dy
-    return c * x + s * y, -s * x + c * y
-
-
-def _relative(frame: Pose2D, target: Pose2D) -> tuple[float, float, float]:
-    lx, ly = frame.to_local(target.x, target.y)
-    return lx, ly, wrap_angle(target.theta - frame.theta)
-
-
-def _absolute(frame: Pose2D, rel: tuple[float, float, float]) -> Pose2D:
-    wx, wy = frame.to_world(rel[0], rel[1])
-    return Pose2D(wx, wy, wrap_angle(frame.theta + rel[2]))
-
-
 def run_episode(params: dict, streams: Streams, **kw) -> EpisodeResult:
     """One episode with full params (all sections of the game kind, validated)."""
     return GameEpisode(params, streams, **kw).run()
 
 
-def run_trial(params: dict, streams: Streams, state) -> dict:
-    """One game trial -> one row (see kicksim.kinds.game for the columns)."""
+_EPISODE_CACHE_SIZE = 16
+
+
+def episode_for(params: dict, streams: Streams, state=None) -> GameEpisode:
+    """The episode of one trial, ready to ``run()``.
+
+    With a dict ``state`` (the worker's), the episode's setup - field numbers, walk, perception,
+    strategy and kick region, opponent memory - is built once per condition and reused: every
+    part is reset at the start of :meth:`GameEpisode.run`, so a result depends only on the
+    params and the streams, never on what the worker ran before.
+    """
     cache = state.get("kick_models") if isinstance(state, dict) else None
     model = build_kick_model(params["kick_model"], cache)
-    return GameEpisode(params, streams, kick_model=model).run().row()
+    if not isinstance(state, dict):
+        return GameEpisode(params, streams, kick_model=model)
+    episodes = state.setdefault("episodes", {})
+    entries = episodes.setdefault((threading.get_ident(), id(model)), [])
+    for snapshot, ep in entries:
+        if snapshot == params:
+            ep.streams = streams
+            ep._start = None
+            return ep
+    ep = GameEpisode(params, streams, kick_model=model)
+    entries.insert(0, (copy.deepcopy(params), ep))
+    del entries[_EPISODE_CACHE_SIZE:]
+    return ep
+
+
+def run_trial(params: dict, streams: Streams, state) -> dict:
+    """One game trial -> one row (see kicksim.kinds.game for the columns)."""
+    return episode_for(params, streams, state).run().row()

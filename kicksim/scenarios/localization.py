@@ -396,6 +396,12 @@ class UKFLocalizer:
         return PoseBelief(float(x[0]), float(x[1]), float(wrap_angle(x[2])), self._ukf.P.copy())
 
 
+_ZERO_COV = np.zeros((3, 3))
+_ZERO_COV.flags.writeable = False  # shared by every oracle belief (read-only)
+_FIXED_BLOCK = 64  # fixed-mode errors drawn per block
+_TWO_PI = 2.0 * math.pi
+
+
 class OracleLocalizer:
     """The true pose with zero covariance (baseline without localization error)."""
 
@@ -413,7 +419,7 @@ class OracleLocalizer:
 
     def belief(self) -> PoseBelief:
         t = self._true()
-        return PoseBelief(t.x, t.y, wrap_angle(t.theta), np.zeros((3, 3)))
+        return PoseBelief(t.x, t.y, wrap_angle(t.theta), _ZERO_COV)
 
 
 class FixedNoiseLocalizer:
@@ -426,14 +432,29 @@ class FixedNoiseLocalizer:
         s_xy, s_th = params.fixed_sigma_xy_m, math.radians(params.fixed_sigma_theta_deg)
         self._sd = np.array([s_xy, s_xy, s_th])
         self._cov = np.diag(self._sd ** 2)
-        self._err = np.zeros(3)
-        self._draw()
+        self._cov.flags.writeable = False  # shared by every belief (read-only)
+        self._err = (0.0, 0.0, 0.0)
+        # per-frame errors are drawn in blocks of rows: the same numbers as one draw per frame,
+        # as long as nothing else draws from the generator between frames (the episode draws
+        # the initial estimate before reset, which draws singly and starts a new block)
+        self._block: list[list[float]] = []
+        self._k = 0
+        self._draw_one()
+
+    def _draw_one(self) -> None:
+        self._err = (self._sd * self._rng.standard_normal(3)).tolist()
+        self._block, self._k = [], 0
 
     def _draw(self) -> None:
-        self._err = self._sd * self._rng.standard_normal(3)
+        k = self._k
+        if k >= len(self._block):
+            self._block = (self._sd * self._rng.standard_normal((_FIXED_BLOCK, 3))).tolist()
+            k = 0
+        self._err = self._block[k]
+        self._k = k + 1
 
     def reset(self, pose: Pose2D, cov: np.ndarray) -> None:
-        self._draw()
+        self._draw_one()
 
     def predict(self, odometry: tuple[float, float, float]) -> None:
         pass
@@ -444,8 +465,7 @@ class FixedNoiseLocalizer:
     def belief(self) -> PoseBelief:
         t = self._true()
         e = self._err
-        return PoseBelief(t.x + float(e[0]), t.y + float(e[1]), wrap_angle(t.theta + float(e[2])),
-                          self._cov.copy())
+        return PoseBelief(t.x + e[0], t.y + e[1], (t.theta + e[2] + math.pi) % _TWO_PI - math.pi, self._cov)
 
 
 def make_localizer(mode: str, field: Field, params: LocalizationParams | None, rng: np.random.Generator,

@@ -35,38 +35,61 @@ class OpponentMemory:
         self.memory_s = float(memory_s)
         self.merge_radius_m = float(merge_radius_m)
         self._items: list[OpponentEstimate] = []
+        self._tuple: tuple[OpponentEstimate, ...] | None = ()  # _items as a tuple, None: stale
 
     def clear(self) -> None:
         self._items = []
+        self._tuple = ()
 
     def observe(self, robot_belief_pose: Pose2D, detections: list[Detection], t: float) -> None:
         """Store the robot detections of one frame at time ``t`` (other kinds are ignored)."""
+        rbs = [(d.range_m, d.bearing_rad) for d in detections if d.kind == "robot"]
+        p = robot_belief_pose
+        self.observe_rb(p.x, p.y, p.theta, rbs, t)
+
+    def observe_rb(self, x: float, y: float, theta: float, detections, t: float) -> None:
+        """:meth:`observe` on plain floats: the believed pose and (range, bearing) robot detections."""
         self._forget(t)
+        if not detections:
+            return
+        c, s = math.cos(theta), math.sin(theta)
+        items = self._items
         updated: set[int] = set()
-        for det in detections:
-            if det.kind != "robot":
-                continue
-            lx, ly = det.local_xy()
-            wx, wy = robot_belief_pose.to_world(lx, ly)
+        for r, b in detections:
+            lx, ly = r * math.cos(b), r * math.sin(b)
+            wx, wy = x + c * lx - s * ly, y + s * lx + c * ly
             best, best_d = None, self.merge_radius_m
-            for i, o in enumerate(self._items):
+            for i, o in enumerate(items):
                 if i in updated:
                     continue
                 d = math.hypot(o.x - wx, o.y - wy)
                 if d <= best_d:
                     best, best_d = i, d
             est = OpponentEstimate(float(wx), float(wy), float(t))
+            self._tuple = None
             if best is None:
-                self._items.append(est)
-                updated.add(len(self._items) - 1)
+                items.append(est)
+                updated.add(len(items) - 1)
             else:
-                self._items[best] = est
+                items[best] = est
                 updated.add(best)
 
     def _forget(self, t: float) -> None:
-        self._items = [o for o in self._items if t - o.seen_at_s <= self.memory_s]
+        mem = self.memory_s
+        for o in self._items:
+            if t - o.seen_at_s > mem:  # something expired: rebuild the list
+                self._items = [o for o in self._items if t - o.seen_at_s <= mem]
+                self._tuple = None
+                return
 
     def remembered(self, t: float) -> list[OpponentEstimate]:
         """Opponents seen within the last ``memory_s`` seconds before ``t``."""
         self._forget(t)
         return list(self._items)
+
+    def remembered_tuple(self, t: float) -> tuple[OpponentEstimate, ...]:
+        """:meth:`remembered` as a tuple (what :class:`~kicksim.strategies.base.Observation` holds)."""
+        self._forget(t)
+        if self._tuple is None:
+            self._tuple = tuple(self._items)
+        return self._tuple

@@ -33,6 +33,8 @@ from kicksim.core.field import Field, Landmark
 from kicksim.core.geometry import Pose2D, wrap_angle
 from kicksim.experiment.schema import Param, Section
 
+_TWO_PI = 2.0 * math.pi
+
 LANDMARK_KINDS = ("goal_post", "penalty_cross", "corner_L", "junction_T", "cross_X")
 
 
@@ -142,6 +144,90 @@ class Detection:
         return self.range_m * math.cos(self.bearing_rad), self.range_m * math.sin(self.bearing_rad)
 
 
+class GeneratorDraws:
+    """Scalar draws straight from a ``numpy.random.Generator``, one call per number, in the
+    order asked for: ``normal()``, ``uniform()`` and ``poisson(lam)`` are the generator's own
+    ``standard_normal``, ``random`` and ``poisson`` (bound methods, no extra call layer)."""
+
+    __slots__ = ("rng", "normal", "uniform", "poisson")
+
+    def __init__(self, rng: np.random.Generator):
+        self.rng = rng
+        self.normal = rng.standard_normal
+        self.uniform = rng.random
+        self.poisson = rng.poisson
+
+    def normal3(self) -> tuple[float, float, float]:
+        n = self.rng.standard_normal(3)
+        return float(n[0]), float(n[1]), float(n[2])
+
+
+class BufferedDraws:
+    """Scalar draws from a ``numpy.random.Generator`` taken in blocks (the episode loop's fast path).
+
+    Standard normals and uniforms on [0, 1) come from their own blocks of ``block`` numbers, each
+    refilled from the generator when used up, so the numbers depend only on the generator's seed
+    and the order of the calls (same seed, same numbers). Poisson counts are drawn by inversion
+    from one uniform (exact for any rate).
+    """
+
+    __slots__ = ("rng", "block", "_n", "_i", "_u", "_j")
+
+    def __init__(self, rng: np.random.Generator, block: int = 256):
+        self.rng = rng
+        self.block = int(block)
+        self._n: list[float] = []
+        self._i = 0
+        self._u: list[float] = []
+        self._j = 0
+
+    def normal(self) -> float:
+        i = self._i
+        if i >= len(self._n):
+            self._n = self.rng.standard_normal(self.block).tolist()
+            i = 0
+        self._i = i + 1
+        return self._n[i]
+
+    def normal3(self) -> tuple[float, float, float]:
+        """Three standard normals (the next three of :meth:`normal`)."""
+        i = self._i
+        n = self._n
+        if i + 3 > len(n):
+            return self.normal(), self.normal(), self.normal()
+        self._i = i + 3
+        return n[i], n[i + 1], n[i + 2]
+
+    def uniform(self) -> float:
+        j = self._j
+        if j >= len(self._u):
+            self._u = self.rng.random(self.block).tolist()
+            j = 0
+        self._j = j + 1
+        return self._u[j]
+
+    def poisson(self, lam: float) -> int:
+        if lam <= 0.0:
+            return 0
+        u = self.uniform()
+        p = math.exp(-lam)
+        k, cdf = 0, p
+        while u >= cdf and k < 10_000:
+            k += 1
+            p *= lam / k
+            cdf += p
+            if p == 0.0:  # the tail underflowed: u sits in the last representable bin
+                break
+        return k
+
+
+def as_draws(rng) -> GeneratorDraws | BufferedDraws:
+    """``rng`` as a draws object (a Generator is wrapped, draws objects pass through)."""
+    if isinstance(rng, GeneratorDraws | BufferedDraws):
+        return rng
+    return GeneratorDraws(rng)
+
+
 class Perception:
     """Detections from the true pose (the only place perception sees the truth)."""
 
@@ -155,6 +241,8 @@ class Perception:
             [p.goal_post_max_range_m if lm.kind == "goal_post" else p.line_max_range_m
              for lm in self._landmarks]
         )
+        self._half_fov = math.radians(p.fov_deg) / 2.0
+        self._sig_b = p.bearing_sigma_rad
 
     def _head(self, t: float, head_yaw: float | None) -> float:
         return self.params.head_yaw(t) if head_yaw is None else float(head_yaw)
@@ -217,33 +305,75 @@ class Perception:
                 out.append(Detection(kind, r, b, None, goal))
         return out
 
-    def ball(self, true_pose: Pose2D, ball_xy, t: float, rng: np.random.Generator,
+    def ball(self, true_pose: Pose2D, ball_xy, t: float, rng,
              head_yaw: float | None = None) -> Detection | None:
         """The ball detection of one frame, or None (not in view, missed).
 
-        A false ball is reported only when the real one is not detected.
+        A false ball is reported only when the real one is not detected. ``rng``: a numpy
+        Generator or a draws object (:class:`BufferedDraws`).
         """
-        p = self.params
         head = self._head(t, head_yaw)
-        ok, r, b = self.in_view(true_pose, head, float(ball_xy[0]), float(ball_xy[1]), p.ball_max_range_m)
-        if ok and rng.random() >= p.ball_miss_rate:
-            rn, bn = self._noisy(r, b, rng)
-            return Detection("ball", rn, bn)
-        false = self._false(head, p.ball_max_range_m, p.ball_false_positive_rate, rng)
-        if false:
-            return Detection("ball", *false[0])
+        rb = self.ball_rb(true_pose.x, true_pose.y, true_pose.theta, float(ball_xy[0]),
+                          float(ball_xy[1]), head, as_draws(rng))
+        return None if rb is None else Detection("ball", rb[0], rb[1])
+
+    def ball_rb(self, x: float, y: float, th: float, bx: float, by: float, head: float,
+                draws) -> tuple[float, float] | None:
+        """:meth:`ball` on plain floats (true pose, true ball, head yaw): (range, bearing) or None."""
+        p = self.params
+        dx, dy = bx - x, by - y
+        r = math.hypot(dx, dy)
+        if r <= p.ball_max_range_m:
+            b = (math.atan2(dy, dx) - th + math.pi) % _TWO_PI - math.pi
+            if abs((b - head + math.pi) % _TWO_PI - math.pi) <= self._half_fov:
+                if draws.uniform() >= p.ball_miss_rate:
+                    return (max(0.01, r + max(p.range_noise_min_m, p.range_noise_rel * r) * draws.normal()),
+                            (b + self._sig_b * draws.normal() + math.pi) % _TWO_PI - math.pi)
+        rate = p.ball_false_positive_rate
+        if rate > 0.0:
+            k = draws.poisson(rate)
+            if k:
+                false = self._false_rb(head, p.ball_max_range_m, k, draws)
+                return false[0]
         return None
 
     def robots(self, true_pose: Pose2D, robots_xy: list[tuple[float, float]], t: float,
-               rng: np.random.Generator, head_yaw: float | None = None) -> list[Detection]:
+               rng, head_yaw: float | None = None) -> list[Detection]:
         """Robot detections of one frame (no team colour: every robot given is an opponent)."""
-        p = self.params
         head = self._head(t, head_yaw)
+        return [Detection("robot", r, b) for r, b in
+                self.robots_rb(true_pose.x, true_pose.y, true_pose.theta, robots_xy, head, as_draws(rng))]
+
+    def robots_rb(self, x: float, y: float, th: float, robots_xy, head: float,
+                  draws) -> list[tuple[float, float]]:
+        """:meth:`robots` on plain floats: (range, bearing) of each detection."""
+        p = self.params
         out = []
-        for x, y in robots_xy:
-            ok, r, b = self.in_view(true_pose, head, float(x), float(y), p.robot_max_range_m)
-            if ok and rng.random() >= p.robot_miss_rate:
-                out.append(Detection("robot", *self._noisy(r, b, rng)))
-        for r, b in self._false(head, p.robot_max_range_m, p.robot_false_positive_rate, rng):
-            out.append(Detection("robot", r, b))
+        max_r, half = p.robot_max_range_m, self._half_fov
+        for ox, oy in robots_xy:
+            dx, dy = ox - x, oy - y
+            r = math.hypot(dx, dy)
+            if r > max_r:
+                continue
+            b = (math.atan2(dy, dx) - th + math.pi) % _TWO_PI - math.pi
+            if abs((b - head + math.pi) % _TWO_PI - math.pi) <= half and draws.uniform() >= p.robot_miss_rate:
+                out.append((max(0.01, r + max(p.range_noise_min_m, p.range_noise_rel * r) * draws.normal()),
+                            (b + self._sig_b * draws.normal() + math.pi) % _TWO_PI - math.pi))
+        rate = p.robot_false_positive_rate
+        if rate > 0.0:
+            k = draws.poisson(rate)
+            if k:
+                out.extend(self._false_rb(head, max_r, k, draws))
+        return out
+
+    def _false_rb(self, head: float, max_range: float, k: int, draws) -> list[tuple[float, float]]:
+        """``k`` false positives at uniform ranges and bearings inside the view."""
+        lo = self.params.min_range_m
+        hi = max(lo, max_range)
+        half = self._half_fov
+        out = []
+        for _ in range(k):
+            r = lo + (hi - lo) * draws.uniform()
+            b = (head + half * (2.0 * draws.uniform() - 1.0) + math.pi) % _TWO_PI - math.pi
+            out.append((r, b))
         return out

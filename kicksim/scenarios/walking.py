@@ -37,8 +37,10 @@ from dataclasses import asdict, dataclass, fields
 
 import numpy as np
 
-from kicksim.core.geometry import Pose2D, angle_diff, wrap_angle
+from kicksim.core.geometry import Pose2D, angle_diff
 from kicksim.experiment.schema import Param, Section
+
+_TWO_PI = 2.0 * math.pi
 
 
 @dataclass(frozen=True)
@@ -121,38 +123,54 @@ def walk_params_from(params: dict) -> WalkParams:
 
 
 class Walker:
-    """Moves a TRUE pose: deterministic, speed- and acceleration-limited; keeps its velocity."""
+    """Moves a TRUE pose: deterministic, speed- and acceleration-limited; keeps its velocity.
+
+    The ``*_xy`` methods take and return plain ``(x, y, theta)`` floats (the episode loop's fast
+    path); the :class:`Pose2D` methods wrap them.
+    """
 
     def __init__(self, params: WalkParams | None = None):
-        self.params = params or WalkParams()
-        self._v = np.zeros(2)  # robot-frame (vx, vy), m/s
+        self.params = p = params or WalkParams()
+        self._vx = 0.0  # robot-frame forward velocity, m/s
+        self._vy = 0.0  # robot-frame left velocity, m/s
         self._w = 0.0  # rad/s
+        # per-walker constants (SI)
+        self._max_w = p.max_turn_rad_s
+        self._acc_w = p.turn_accel_rad_s2
+        self._tol_th = math.radians(p.heading_tolerance_deg)
+        self._tol_xy = p.position_tolerance_m
+        self._face = p.face_target_beyond_m
+        self._stride = p.odometry_stride_m
+        self._stride_turn = math.radians(p.odometry_stride_turn_deg)
+        self._sd_t = p.odometry_noise_rel * p.odometry_stride_m  # translation std per stride
+        self._var_r = (p.odometry_turn_noise_rel * self._stride_turn) ** 2  # per turn stride
+        self._var_d = math.radians(p.odometry_drift_deg) ** 2  # per translational stride
+        self._fwd, self._back, self._side = p.max_forward_mps, p.max_backward_mps, p.max_side_mps
+        self._acc = p.accel_mps2
 
     def reset(self) -> None:
         """Stand still: clear the velocity state."""
-        self._v[:] = 0.0
+        self._vx = self._vy = 0.0
         self._w = 0.0
 
     @property
     def velocity(self) -> tuple[float, float, float]:
         """Current (vx [m/s], vy [m/s], w [rad/s]) in the robot frame."""
-        return float(self._v[0]), float(self._v[1]), float(self._w)
+        return float(self._vx), float(self._vy), float(self._w)
 
     # --- commands -------------------------------------------------------------------------
     def walk_to(self, pose: Pose2D, target: Pose2D, dt: float) -> Pose2D:
         """One ``dt`` step of true motion towards ``target`` (position and final heading)."""
-        p = self.params
-        dist = math.hypot(target.x - pose.x, target.y - pose.y)
-        if dist > p.face_target_beyond_m:
-            heading = math.atan2(target.y - pose.y, target.x - pose.x)
-        else:
-            heading = target.theta
-        if dist <= p.position_tolerance_m:
-            remaining = 0.0
-        else:
-            remaining = dist
-        return self._drive(pose, (target.x, target.y), heading, remaining, dt,
-                           turn_first=dist > p.face_target_beyond_m)
+        return Pose2D(*self.walk_to_xy(pose.x, pose.y, pose.theta, target.x, target.y, target.theta, dt))
+
+    def walk_to_xy(self, x: float, y: float, th: float, tx: float, ty: float, tth: float,
+                   dt: float) -> tuple[float, float, float]:
+        """:meth:`walk_to` on plain floats: returns the new (x, y, theta)."""
+        dist = math.hypot(tx - x, ty - y)
+        far = dist > self._face
+        heading = math.atan2(ty - y, tx - x) if far else tth
+        remaining = 0.0 if dist <= self._tol_xy else dist
+        return self._drive(x, y, th, tx, ty, heading, remaining, dt, far)
 
     def reached(self, pose: Pose2D, target: Pose2D) -> bool:
         """Within the position and heading tolerances of ``target``."""
@@ -171,79 +189,111 @@ class Walker:
         around the ball (which also pulls it onto the circle from inside or outside) and turns to
         face the ball.
         """
-        bx, by = ball_xy
-        phi = math.atan2(pose.y - by, pose.x - bx)
-        phi_goal = target_heading + math.pi
-        delta = angle_diff(phi_goal, phi)
-        step = max(-0.6, min(0.6, delta))
+        return Pose2D(*self.circle_ball_xy(pose.x, pose.y, pose.theta, ball_xy[0], ball_xy[1],
+                                           radius, target_heading, dt))
+
+    def circle_ball_xy(self, x: float, y: float, th: float, bx: float, by: float, radius: float,
+                       target_heading: float, dt: float) -> tuple[float, float, float]:
+        """:meth:`circle_ball` on plain floats: returns the new (x, y, theta)."""
+        phi = math.atan2(y - by, x - bx)
+        delta = (target_heading - phi) % _TWO_PI - math.pi  # angle_diff(phi_goal, phi), phi_goal = h + pi
+        step = -0.6 if delta < -0.6 else (0.6 if delta > 0.6 else delta)
         cx, cy = bx + radius * math.cos(phi + step), by + radius * math.sin(phi + step)
-        remaining = math.hypot(cx - pose.x, cy - pose.y) + radius * abs(delta - step)
-        if remaining <= self.params.position_tolerance_m:
+        remaining = math.hypot(cx - x, cy - y) + radius * abs(delta - step)
+        if remaining <= self._tol_xy:
             remaining = 0.0
-        face = math.atan2(by - pose.y, bx - pose.x)
-        return self._drive(pose, (cx, cy), face, remaining, dt, turn_first=False)
+        face = math.atan2(by - y, bx - x)
+        return self._drive(x, y, th, cx, cy, face, remaining, dt, False)
 
     def stand(self, pose: Pose2D, dt: float) -> Pose2D:
         """One ``dt`` step decelerating to a stop."""
-        return self._accelerate_and_move(pose, np.zeros(2), 0.0, dt)
+        return Pose2D(*self.stand_xy(pose.x, pose.y, pose.theta, dt))
+
+    def stand_xy(self, x: float, y: float, th: float, dt: float) -> tuple[float, float, float]:
+        """:meth:`stand` on plain floats."""
+        return self._move(x, y, th, 0.0, 0.0, 0.0, dt)
 
     # --- odometry ---------------------------------------------------------------------------
     def odometry(self, before: Pose2D, after: Pose2D, rng: np.random.Generator) -> tuple[float, float, float]:
         """Noisy odometry (dx, dy, dtheta) of the motion before -> after, in the frame of ``before``."""
-        dx, dy = before.to_local(after.x, after.y)
-        dth = angle_diff(after.theta, before.theta)
-        sd_xy, sd_th = self.params.odometry_std(dx, dy, dth)
         n = rng.standard_normal(3)
-        return float(dx + sd_xy * n[0]), float(dy + sd_xy * n[1]), float(dth + sd_th * n[2])
+        return self.odometry_xy(before.x, before.y, before.theta, after.x, after.y, after.theta,
+                                float(n[0]), float(n[1]), float(n[2]))
+
+    def odometry_xy(self, x0: float, y0: float, th0: float, x1: float, y1: float, th1: float,
+                    n0: float, n1: float, n2: float) -> tuple[float, float, float]:
+        """:meth:`odometry` on plain floats, with the three standard normal draws given."""
+        c, s = math.cos(th0), math.sin(th0)
+        ex, ey = x1 - x0, y1 - y0
+        dx, dy = c * ex + s * ey, -s * ex + c * ey
+        dth = (th1 - th0 + math.pi) % _TWO_PI - math.pi
+        # WalkParams.odometry_std, with the per-walker constants
+        n_t = math.hypot(dx, dy) / self._stride
+        sd_xy = self._sd_t * math.sqrt(n_t)
+        sd_th = math.sqrt(self._var_r * (abs(dth) / self._stride_turn) + self._var_d * n_t)
+        return dx + sd_xy * n0, dy + sd_xy * n1, dth + sd_th * n2
 
     # --- internals ----------------------------------------------------------------------------
-    def _drive(self, pose: Pose2D, goal_xy, heading: float, remaining: float, dt: float,
-               turn_first: bool) -> Pose2D:
-        p = self.params
+    def _drive(self, x: float, y: float, th: float, gx: float, gy: float, heading: float,
+               remaining: float, dt: float, turn_first: bool) -> tuple[float, float, float]:
         if dt <= 0:
             raise ValueError(f"dt must be > 0, got {dt}")
         # turn: as fast as allowed, braking to stop at the heading, never overshooting in one step
-        e_th = angle_diff(heading, pose.theta)
-        tol = math.radians(p.heading_tolerance_deg)
-        if abs(e_th) <= 0.25 * tol:
+        e_th = (heading - th + math.pi) % _TWO_PI - math.pi
+        a_th = abs(e_th)
+        if a_th <= 0.25 * self._tol_th:
             w_des = 0.0
         else:
-            w_des = math.copysign(
-                min(p.max_turn_rad_s, math.sqrt(2.0 * p.turn_accel_rad_s2 * abs(e_th)), abs(e_th) / dt),
-                e_th,
-            )
+            w_des = math.copysign(min(self._max_w, math.sqrt(2.0 * self._acc_w * a_th), a_th / dt), e_th)
         # translate towards the goal in the robot frame
-        v_des = np.zeros(2)
+        vx_des = vy_des = 0.0
         if remaining > 0.0:
-            lx, ly = pose.to_local(*goal_xy)
+            c, s = math.cos(th), math.sin(th)
+            ex, ey = gx - x, gy - y
+            lx, ly = c * ex + s * ey, -s * ex + c * ey
             d = math.hypot(lx, ly)
             if d > 1e-9:
                 ux, uy = lx / d, ly / d
-                vx_max = p.max_forward_mps if ux >= 0 else p.max_backward_mps
-                limit = 1.0 / math.sqrt((ux / vx_max) ** 2 + (uy / p.max_side_mps) ** 2)
-                speed = min(limit, math.sqrt(2.0 * p.accel_mps2 * remaining), remaining / dt)
+                vx_max = self._fwd if ux >= 0 else self._back
+                limit = 1.0 / math.sqrt((ux / vx_max) ** 2 + (uy / self._side) ** 2)
+                speed = min(limit, math.sqrt(2.0 * self._acc * remaining), remaining / dt)
                 if turn_first:
                     # walking far: slow down while the target is not ahead (cos of the bearing)
-                    speed *= max(0.0, math.cos(math.atan2(ly, lx)))
-                v_des = np.array([ux * speed, uy * speed])
-        return self._accelerate_and_move(pose, v_des, w_des, dt)
-
-    def _accelerate_and_move(self, pose: Pose2D, v_des: np.ndarray, w_des: float, dt: float) -> Pose2D:
-        p = self.params
-        dv = v_des - self._v
-        n = math.hypot(dv[0], dv[1])
-        lim = p.accel_mps2 * dt
+                    speed *= ux if ux > 0.0 else 0.0
+                vx_des, vy_des = ux * speed, uy * speed
+        # _move, inlined (the hot path: one call less per step)
+        dvx, dvy = vx_des - self._vx, vy_des - self._vy
+        n = math.hypot(dvx, dvy)
+        lim = self._acc * dt
         if n > lim:
-            dv *= lim / n
-        self._v = self._v + dv
+            k = lim / n
+            dvx *= k
+            dvy *= k
+        vx = self._vx = self._vx + dvx
+        vy = self._vy = self._vy + dvy
         dw = w_des - self._w
-        lim_w = p.turn_accel_rad_s2 * dt
-        self._w += max(-lim_w, min(lim_w, dw))
-        th_mid = pose.theta + 0.5 * self._w * dt
+        lim_w = self._acc_w * dt
+        w = self._w = self._w + (-lim_w if dw < -lim_w else (lim_w if dw > lim_w else dw))
+        th_mid = th + 0.5 * w * dt
         c, s = math.cos(th_mid), math.sin(th_mid)
-        vx, vy = float(self._v[0]), float(self._v[1])
-        return Pose2D(
-            pose.x + (c * vx - s * vy) * dt,
-            pose.y + (s * vx + c * vy) * dt,
-            wrap_angle(pose.theta + self._w * dt),
-        )
+        return (x + (c * vx - s * vy) * dt, y + (s * vx + c * vy) * dt,
+                (th + w * dt + math.pi) % _TWO_PI - math.pi)
+
+    def _move(self, x: float, y: float, th: float, vx_des: float, vy_des: float, w_des: float,
+              dt: float) -> tuple[float, float, float]:
+        dvx, dvy = vx_des - self._vx, vy_des - self._vy
+        n = math.hypot(dvx, dvy)
+        lim = self._acc * dt
+        if n > lim:
+            k = lim / n
+            dvx *= k
+            dvy *= k
+        vx = self._vx = self._vx + dvx
+        vy = self._vy = self._vy + dvy
+        dw = w_des - self._w
+        lim_w = self._acc_w * dt
+        w = self._w = self._w + (-lim_w if dw < -lim_w else (lim_w if dw > lim_w else dw))
+        th_mid = th + 0.5 * w * dt
+        c, s = math.cos(th_mid), math.sin(th_mid)
+        return (x + (c * vx - s * vy) * dt, y + (s * vx + c * vy) * dt,
+                (th + w * dt + math.pi) % _TWO_PI - math.pi)

@@ -77,6 +77,8 @@ class Strategy:
     """Base class: parameters as constructor keywords, ``get_params``, ``reset``, ``decide``."""
 
     name: str = ""
+    stochastic: bool = True
+    """False: ``decide`` draws no random numbers (an episode may then pass ``reset(None)``)."""
 
     def get_params(self) -> dict[str, Any]:
         """The constructor keywords and their (unchanged) values."""

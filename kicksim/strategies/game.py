@@ -38,7 +38,7 @@ from typing import NamedTuple
 
 from kicksim.core.field import Field
 from kicksim.core.geometry import Pose2D
-from kicksim.core.region import KICK_ENGINE_LIMIT, Gaps, KickRegion, RegionParams
+from kicksim.core.region import KICK_ENGINE_LIMIT, SHOOTING_RADIUS, Gaps, KickRegion, RegionParams
 from kicksim.outcome.base import (
     KICK_INSIDE_MAX_DEG,
     KICK_OUTSIDE_MAX_DEG,
@@ -118,6 +118,11 @@ class Candidate(NamedTuple):
         return d
 
 
+def _is_valid(c: Candidate) -> bool:
+    """``c.valid``, by tuple index (the hot loops call it for every candidate)."""
+    return c[10] and c[7] is None and c[8] is None and c[9] is None
+
+
 class Decision(NamedTuple):
     """The outcome of one evaluation of the kick list."""
 
@@ -133,8 +138,11 @@ class Decision(NamedTuple):
 
     @property
     def chosen_candidate(self) -> Candidate | None:
+        chosen = self.chosen
+        if chosen is None:
+            return None
         for c in self.candidates:
-            if c.name == self.chosen:
+            if c.name == chosen:
                 return c
         return None
 
@@ -193,49 +201,122 @@ def evaluate_kicks(
     if gaps is None:
         gaps = region.gaps(bx, by, opponents)
     shooting, corner = region.in_shooting_radius(bx, by), region.in_corner(bx, by)
-    check_from = region.check_from
-
-    def check(bx, by, px, py, opponents):
-        return check_from(bx, by, px, py, opponents, shooting, corner)
-
+    check = region.check_from
     enters_goal = region.enters_goal
+    arc_reason = region.arc_reason
+    goal_reach_x = region._goal_reach_x
     cos, sin, hypot = math.cos, math.sin, math.hypot
+    new, nan = tuple.__new__, math.nan
     gx = region.field.half_length
     d0 = hypot(gx - bx, by)
+    large, small = gaps.large_heading - theta, gaps.small_heading - theta
     out: list[Candidate] = []
-    for i, k in enumerate(kicks):
-        if k.gap is None:
-            h = k.heading_rad
-        else:
-            h = _wrap((gaps.large_heading if k.gap == "large" else gaps.small_heading) - theta)
+    for i, (name, d, h, gap) in enumerate(_kick_rows(kicks)):
+        if gap is not None:
+            h = ((large if gap == "large" else small) + math.pi) % _TWO_PI - math.pi
         engine_ok = -_HEADING_LIMIT <= h <= _HEADING_LIMIT
         w = theta + h
-        d = k.distance_m
         wl, wr = w + r_sigma, w - r_sigma
         lx, ly = bx + d * cos(wl), by + d * sin(wl)
         rx, ry = bx + d * cos(wr), by + d * sin(wr)
         if engine_ok:
-            lr = check(bx, by, lx, ly, opponents)
-            rr = check(bx, by, rx, ry, opponents) if lr is None or not first_only else None
-        else:
+            # in the shooting radius a point short of the goal is invalid: what check_from
+            # returns first, without the call (the common case while circling at the goal)
+            if shooting and lx < goal_reach_x:
+                lr = SHOOTING_RADIUS
+            else:
+                lr = check(bx, by, lx, ly, opponents, shooting, corner)
+            if lr is not None and first_only:
+                rr = None
+            elif shooting and rx < goal_reach_x:
+                rr = SHOOTING_RADIUS
+            else:
+                rr = check(bx, by, rx, ry, opponents, shooting, corner)
+        elif first_only:
             lr = rr = None
-            if not first_only:
-                lr = check(bx, by, lx, ly, opponents)
-                rr = check(bx, by, rx, ry, opponents)
+        else:
+            lr = check(bx, by, lx, ly, opponents, shooting, corner)
+            rr = check(bx, by, rx, ry, opponents, shooting, corner)
         nx, ny = bx + d * cos(w), by + d * sin(w)
         ar = None
         if arc and lr is None and rr is None and (engine_ok or not first_only):
-            ar = region.arc_reason(bx, by, d, w, r_sigma, opponents)
-        prog = d0 if enters_goal(bx, by, nx, ny) else d0 - hypot(gx - nx, ny)
-        c = Candidate(i, k.name, d, h, w, (lx, ly), (rx, ry), lr, rr, ar, engine_ok, prog)
-        out.append(c)
-        if first_only and c.valid:
+            ar = arc_reason(bx, by, d, w, r_sigma, opponents)
+        if nx >= goal_reach_x and enters_goal(bx, by, nx, ny):
+            prog = d0
+        else:
+            prog = d0 - hypot(gx - nx, ny)
+        out.append(new(Candidate, (i, name, d, h, w, (lx, ly), (rx, ry), lr, rr, ar, engine_ok, prog, nan)))
+        if first_only and engine_ok and lr is None and rr is None and ar is None:
             break
     return out, gaps
 
 
+_KICK_ROWS: dict[int, tuple[tuple[tuple, ...], tuple[KickChoice, ...]]] = {}
+
+
+def _kick_rows(kicks: tuple[KickChoice, ...]) -> tuple[tuple, ...]:
+    """(name, distance, fixed heading, gap) of each kick of a list (cached per list object)."""
+    hit = _KICK_ROWS.get(id(kicks))
+    if hit is not None and hit[1] is kicks:
+        return hit[0]
+    rows = tuple((k.name, k.distance_m, k.heading_rad, k.gap) for k in kicks)
+    if isinstance(kicks, tuple):  # immutable: safe to cache (the cache keeps the list alive)
+        _KICK_ROWS[id(kicks)] = (rows, kicks)
+    return rows
+
+
+def first_valid_kick(
+    region: KickRegion,
+    bx: float,
+    by: float,
+    theta: float,
+    r_sigma: float,
+    opponents=(),
+    kicks: tuple[KickChoice, ...] = TABLE_III,
+    *,
+    gaps: Gaps | None = None,
+    arc: bool = True,
+) -> int | None:
+    """Index of the kick ``evaluate_kicks(..., first_only=True)`` finds valid (Algorithm 1's
+    choice), or None, without building the candidates: the same checks on the same numbers, in
+    the same order, stopping at the first reason. The robot runs this every cycle at the ball.
+    """
+    if gaps is None:
+        gaps = region.gaps(bx, by, opponents)
+    shooting, corner = region.in_shooting_radius(bx, by), region.in_corner(bx, by)
+    check = region.check_from
+    goal_reach_x = region._goal_reach_x
+    cos, sin = math.cos, math.sin
+    large, small = gaps.large_heading - theta, gaps.small_heading - theta
+    for i, (_name, d, h, gap) in enumerate(_kick_rows(kicks)):
+        if gap is not None:
+            h = ((large if gap == "large" else small) + math.pi) % _TWO_PI - math.pi
+        if not -_HEADING_LIMIT <= h <= _HEADING_LIMIT:
+            continue
+        w = theta + h
+        wl = w + r_sigma
+        lx = bx + d * cos(wl)
+        if (shooting and lx < goal_reach_x) or check(bx, by, lx, by + d * sin(wl), opponents, shooting,
+                                                     corner) is not None:
+            continue
+        wr = w - r_sigma
+        rx = bx + d * cos(wr)
+        if (shooting and rx < goal_reach_x) or check(bx, by, rx, by + d * sin(wr), opponents, shooting,
+                                                     corner) is not None:
+            continue
+        if arc and region.arc_reason(bx, by, d, w, r_sigma, opponents) is not None:
+            continue
+        return i
+    return None
+
+
 class _ArcToGoalStrategy(Strategy):
     """Shared approach_ball_arc_to_goal, circling timer and kick evaluation."""
+
+    # True: the strategy is deterministic and kicks exactly when some kick of the list is valid,
+    # so while none is (circling) decide() checks that with first_valid_kick and builds the
+    # Decision only when asked for (last_decision); when one is, it evaluates as usual
+    _kicks_when_any_valid = False
 
     def _setup(self):
         if self.heading_check not in ("arc", "two_point"):
@@ -243,14 +324,30 @@ class _ArcToGoalStrategy(Strategy):
         self._field = self.field if self.field is not None else Field()
         self._region = KickRegion(self.region if self.region is not None else RegionParams(), self._field)
         self._kick_sigma = math.radians(self.kick_heading_sigma_deg)
+        # walking targets stay 0.1 m inside the carpet
+        self._target_lim = (self._field.carpet_half_length - 0.1, self._field.carpet_half_width - 0.1)
         self._timeout = self.circle_timeout_s
         self._at_ball_since: float | None = None
-        self.last_decision: Decision | None = None
+        self._last_decision: Decision | None = None
+        self._last_obs: Observation | None = None  # evaluated on demand (see last_decision)
         self.rng = None
 
     @property
     def kick_region(self) -> KickRegion:
         return self._region
+
+    @property
+    def last_decision(self) -> Decision | None:
+        """The evaluation behind the last decision at the ball (None before one)."""
+        if self._last_decision is None and self._last_obs is not None:
+            self._last_decision = self.evaluate(self._last_obs, all_candidates=False)
+            self._last_obs = None
+        return self._last_decision
+
+    @last_decision.setter
+    def last_decision(self, value: Decision | None) -> None:
+        self._last_decision = value
+        self._last_obs = None
 
     def reset(self, rng=None) -> None:
         self.rng = rng
@@ -271,10 +368,11 @@ class _ArcToGoalStrategy(Strategy):
         rb = obs.robot
         sig = rb.sigma_theta
         r = self.r_sigma(sig)
-        opps = tuple(self._region.active_opponents(obs.opponents, obs.t_s))
+        opps = tuple(self._region.active_opponents(obs.opponents, obs.t_s)) if obs.opponents else ()
         cands, gaps = self._evaluate(bx, by, rb.theta, r, opps, all_candidates)
         chosen, why = self._choose(cands)
-        return Decision(chosen, why, tuple(cands), (bx, by), (rb.x, rb.y, rb.theta), sig, r, gaps, opps)
+        return tuple.__new__(Decision, (chosen, why, tuple(cands), (bx, by), (rb.x, rb.y, rb.theta),
+                                        sig, r, gaps, opps))
 
     def _evaluate(self, bx, by, theta, r, opps, all_candidates):
         return evaluate_kicks(self._region, bx, by, theta, r, opps, first_only=not all_candidates,
@@ -294,32 +392,48 @@ class _ArcToGoalStrategy(Strategy):
                 self._at_ball_since = None
             ux, uy = (bx - rb.x) / dist, (by - rb.y) / dist
             off = self.kick_offset_m
-            lim_x = self._field.carpet_half_length - 0.1
-            lim_y = self._field.carpet_half_width - 0.1
-            tx = max(-lim_x, min(lim_x, bx - off * ux))
-            ty = max(-lim_y, min(lim_y, by - off * uy))
+            lim_x, lim_y = self._target_lim
+            tx = bx - off * ux
+            ty = by - off * uy
+            tx = -lim_x if tx < -lim_x else (lim_x if tx > lim_x else tx)
+            ty = -lim_y if ty < -lim_y else (lim_y if ty > lim_y else ty)
             target = Pose2D(tx, ty, math.atan2(uy, ux))
             return Approach(target, "walking to the ball")
         if self._at_ball_since is None:
             self._at_ball_since = obs.t_s
-        dec = self.evaluate(obs, all_candidates=False)
-        self.last_decision = dec
-        cand = dec.chosen_candidate
-        if cand is not None:
-            self._at_ball_since = None
-            cmd = KickCommand(cand.distance_m, cand.heading_rad, leg_for(cand.heading_rad))
-            return Kick(cmd, cand.name, dec.why, dec)
+        if self._kicks_when_any_valid and self._no_valid_kick(obs):
+            dec = None  # nothing to kick: the Decision is built only if asked for
+            self._last_decision, self._last_obs = None, obs
+        else:
+            dec = self.evaluate(obs, all_candidates=False)
+            self.last_decision = dec
+            cand = dec.chosen_candidate
+            if cand is not None:
+                self._at_ball_since = None
+                cmd = KickCommand(cand.distance_m, cand.heading_rad, leg_for(cand.heading_rad))
+                return Kick(cmd, cand.name, dec.why, dec)
         if obs.t_s - self._at_ball_since >= self._timeout:
             self._at_ball_since = None
             cmd = KickCommand(SHORT_KICK.distance_m, SHORT_KICK.heading_rad, None)
-            return Kick(cmd, SHORT_KICK.name, "circling timeout", dec)
+            return Kick(cmd, SHORT_KICK.name, "circling timeout", self.last_decision)
         return Circle((bx, by), self.kick_offset_m, self.goal_heading(bx, by), "no valid kick yet")
+
+    def _no_valid_kick(self, obs: Observation) -> bool:
+        """No kick of the list is valid (what evaluate() would find), checked the fast way."""
+        bx, by = obs.ball_xy
+        rb = obs.robot
+        r = self.r_sigma(rb.sigma_theta)
+        opps = tuple(self._region.active_opponents(obs.opponents, obs.t_s)) if obs.opponents else ()
+        return first_valid_kick(self._region, bx, by, rb.theta, r, opps,
+                                arc=self.heading_check == "arc") is None
 
 
 class FirstValidKick(_ArcToGoalStrategy):
     """Algorithm 1 of the paper: the first kick of Table III whose two landing points are valid."""
 
     name = "first_valid"
+    stochastic = False
+    _kicks_when_any_valid = True
 
     def __init__(
         self,
@@ -345,7 +459,7 @@ class FirstValidKick(_ArcToGoalStrategy):
 
     def _choose(self, cands):
         for c in cands:
-            if c.valid:
+            if _is_valid(c):
                 return c.name, "first valid kick of the list"
         return None, "no kick has both landing points valid"
 
@@ -354,6 +468,8 @@ class BestValidKick(_ArcToGoalStrategy):
     """Evaluate every kick; take the valid one with the most progress towards the goal."""
 
     name = "best_valid"
+    stochastic = False
+    _kicks_when_any_valid = True
 
     def __init__(
         self,
@@ -384,7 +500,7 @@ class BestValidKick(_ArcToGoalStrategy):
     def _choose(self, cands):
         best = None
         for c in cands:
-            if c.valid and (best is None or c.progress_m > best.progress_m):
+            if _is_valid(c) and (best is None or c.progress_m > best.progress_m):
                 best = c
         if best is None:
             return None, "no kick has both landing points valid"
