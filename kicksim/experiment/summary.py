@@ -161,12 +161,13 @@ def format_summary(summary: pd.DataFrame, paired: pd.DataFrame, headline: list[s
     lines = ["per condition: estimate [95% interval] (rates: Wilson; means: Student t)"]
     lines += _text_table(table)
     if len(paired):
-        sub = paired[paired["metric"].isin(metrics)]
+        rate_metrics = set(summary.loc[summary["statistic"].str.startswith("rate"), "metric"])
+        sub = paired[paired["metric"].isin([m for m in metrics if m in rate_metrics])]
         # against the baseline: the first value of the paired axes in each group (all pairs: paired.csv)
         baseline = sub.groupby("shared")["a_condition_id"].transform("min")
         sub = sub[sub["a_condition_id"] == baseline]
-        lines += ["", "paired differences against the first listed, b - a on the same trial seeds "
-                  "(mean [95% interval]; McNemar p for rates; all pairs in paired.csv):"]
+        lines += ["", "paired differences of rates against the first listed, b - a on the same trial "
+                  "seeds (mean [95% interval], exact McNemar p; every pair and metric in paired.csv):"]
         prows = []
         for _, r in sub.iterrows():
             p = "" if not np.isfinite(r["mcnemar_p"]) else f"{r['mcnemar_p']:.3g}"
