@@ -1,10 +1,14 @@
 """Benchmark and measurement of the physics kick (one core).
 
-    .venv/bin/python benchmarks/bench_kick.py [--kicks 200] [--seed 2010] [--noise 0.0]
+    .venv/bin/python benchmarks/bench_kick.py [--kicks 200] [--runs 1] [--seed 2010] [--noise 0.0]
+                                              [--no-shortcuts]
 
 Prints:
-1. throughput: physics kicks per second (kick + the ball rolling to rest) and the share of wall
-   time spent inside ``p.stepSimulation``;
+1. throughput: physics kicks per second (kick + the ball rolling to rest), wall-clock and per
+   CPU-second (``time.process_time``), and the share of wall time spent inside
+   ``p.stepSimulation``, per run (``--runs``: repeated with seeds seed, seed+1, ...);
+   ``--no-shortcuts`` simulates every kick in full (no Check Ball / Shift Weight snapshot, the
+   ball stepped to rest, the whole plan and settle time simulated);
 2. over ``--kicks`` kicks spread over the whole envelope (distance 0.5-3.5 m uniform, heading
    uniform over the chosen leg's 10 deg inside to 30 deg outside, leg alternating): fall and miss
    rates with their 95 % Wilson intervals, heading error;
@@ -37,45 +41,53 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=2010)
     ap.add_argument("--noise", type=float, default=0.0, help="perception noise (m)")
     ap.add_argument("--surface", default="competition_carpet")
+    ap.add_argument("--runs", type=int, default=1, help="repeat the throughput measurement")
+    ap.add_argument("--no-shortcuts", action="store_true",
+                    help="simulate every kick in full (reuse_prefix, release_ball, stop_when_stable off)")
     args = ap.parse_args()
 
     from kicksim.outcome.base import KickCommand, KickContext
     from kicksim.outcome.physics import PhysicsKickModel, shared_world
     from kicksim.sim.surfaces import PAPER_CALIBRATION, load_calibration
 
-    model = PhysicsKickModel(surface=args.surface)
+    engine = ({"reuse_prefix": False, "release_ball": False, "stop_when_stable": False}
+              if args.no_shortcuts else {})
+    model = PhysicsKickModel(surface=args.surface, engine=engine)
     t0 = time.perf_counter()
     world = shared_world(model.surface, model.variant, model.config)
     print(f"world built and settled in {time.perf_counter() - t0:.2f} s")
     ctx = KickContext(surface=args.surface, perception_noise_m=args.noise)
-    rng = np.random.default_rng(args.seed)
-    model.sample(KickCommand(1.0, 0.0), ctx, rng)  # warm-up
+    model.sample(KickCommand(1.0, 0.0), ctx, np.random.default_rng(args.seed))  # warm-up
 
-    world.step_wall_s = 0.0
-    steps0 = world.steps
-    falls = misses = 0
+    falls = misses = total = 0
     errors = []
-    t0 = time.perf_counter()
-    c0 = time.process_time()
-    for i in range(args.kicks):
-        leg = "left" if i % 2 else "right"
-        side = 1.0 if leg == "left" else -1.0
-        d = rng.uniform(0.5, 3.5)
-        h = side * rng.uniform(-10.0, 30.0)
-        r = model.sample(KickCommand(d, math.radians(h), leg=leg), ctx, rng)
-        falls += r.fell
-        misses += not r.contact
-        if r.contact:
-            errors.append(math.degrees(r.heading_rad) - h)
-    wall = time.perf_counter() - t0
-    cpu = time.process_time() - c0
-    n = args.kicks
-    print(f"\n{n} kicks over the envelope on {args.surface}, perception noise {args.noise} m")
-    print(f"  throughput: {n / wall:.2f} kicks/s on one core ({wall:.1f} s; "
-          f"{(world.steps - steps0) / n:.0f} physics steps per kick)")
-    print(f"  CPU time: {cpu:.1f} s = {n / cpu:.2f} kicks per CPU-second "
-          f"(the machine's other load does not count here)")
-    print(f"  share of wall time inside p.stepSimulation: {world.step_wall_s / wall:.1%}")
+    print(f"\n{args.kicks} kicks per run over the envelope on {args.surface}, perception noise "
+          f"{args.noise} m{' (no shortcuts)' if args.no_shortcuts else ''}")
+    for run in range(args.runs):
+        rng = np.random.default_rng(args.seed + run)
+        world.step_wall_s = 0.0
+        steps0 = world.steps
+        t0 = time.perf_counter()
+        c0 = time.process_time()
+        for i in range(args.kicks):
+            leg = "left" if i % 2 else "right"
+            side = 1.0 if leg == "left" else -1.0
+            d = rng.uniform(0.5, 3.5)
+            h = side * rng.uniform(-10.0, 30.0)
+            r = model.sample(KickCommand(d, math.radians(h), leg=leg), ctx, rng)
+            falls += r.fell
+            misses += not r.contact
+            if r.contact:
+                errors.append(math.degrees(r.heading_rad) - h)
+        wall = time.perf_counter() - t0
+        cpu = time.process_time() - c0
+        n = args.kicks
+        total += n
+        print(f"  run {run + 1} (seed {args.seed + run}): {n / wall:.2f} kicks/s wall ({wall:.1f} s), "
+              f"{n / cpu:.2f} kicks per CPU-second ({cpu:.1f} s; the machine's other load does not "
+              f"count here); {world.step_wall_s / wall:.1%} of wall time in p.stepSimulation; "
+              f"{(world.steps - steps0) / n:.0f} physics steps per kick")
+    n = total
     lo, hi = wilson(falls, n)
     print(f"  falls:  {falls}/{n} = {falls / n:.1%}  (95% CI {lo:.1%}-{hi:.1%})")
     lo, hi = wilson(misses, n)
@@ -104,7 +116,7 @@ def main() -> None:
     if file_cal != PAPER_CALIBRATION:
         laws.append((f"configs/calibration/{args.surface}.toml", file_cal))
     for label, cal in laws:
-        m = PhysicsKickModel(surface=args.surface, calibration=cal)
+        m = PhysicsKickModel(surface=args.surface, calibration=cal, engine=engine)
         print(f"\ncommanded vs achieved distance on {args.surface}, 0 deg, {label} "
               f"(a={cal[0]:.3f}, b={cal[1]:.3f})")
         for d in (0.5, 1.0, 2.0, 3.5):

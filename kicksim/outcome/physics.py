@@ -3,7 +3,10 @@
 One :class:`~kicksim.sim.world.World` per (surface, robot variant) and process, built once and
 reset between kicks by restoring a saved state (robot standing in the standard pose). A kick is:
 Check Ball estimate (noise, head offset) → plan (Table I) → execute at 100 Hz → the ball rolls to
-rest (or off the carpet) with the robot frozen and a longer time step → result in the robot frame.
+rest (or off the carpet): in closed form once it rolls freely clear of the robot, else stepped with
+the robot frozen and a longer time step → result in the robot frame. (The shortcuts of
+:func:`kicksim.robot.kick_engine.execute` — Check Ball / Shift Weight snapshot, ball release,
+stopping once the robot stands stably — are ``engine`` options.)
 """
 
 from __future__ import annotations
@@ -67,10 +70,19 @@ def prepare_world(world, planner: KickPlanner) -> None:
     world.set_kick_frame_from_feet()
     world.place_ball(1.0, 0.0)
     world.save()
-    # every kick starts from a restore after a freeze (collision filters and motors toggled):
-    # go through that cycle once, so that the first kick of a process equals all later ones
+    # every kick starts from a restore after a freeze (collision filters and motors toggled),
+    # and (with ``reuse_prefix``) Align starts from the leg's snapshot of Check Ball and Shift
+    # Weight, restored after an earlier kick: go through that cycle once per leg, so that the
+    # first kick of a process equals all later ones
     world.freeze_robot()
     world.restore()
+    for leg in C.LEGS:
+        ball = default_ball_position(cfg, leg, 0.0)
+        plan = planner.plan(ball, 0.0, leg, 0.3)
+        world.restore()
+        world.place_ball(*ball)
+        execute(world, plan, cfg)
+        world.roll_to_rest(rest_speed_mps=REST_SPEED_MPS, max_time_s=MAX_ROLL_S)
 
 
 class PhysicsKickModel:
@@ -98,6 +110,7 @@ class PhysicsKickModel:
         self.config = KickEngineConfig().with_options(**self.engine)
         self.last_plan = None
         self.last_execution = None
+        self._planners: dict[str, KickPlanner] = {}
 
     def get_params(self) -> dict:
         return {"surface": self.surface, "variant": self.variant, "calibration": self.calibration,
@@ -136,7 +149,9 @@ class PhysicsKickModel:
         else:
             a, b = self.calibration_for(surface)
             t_interp = interpolation_time_for(command.distance_m, a, b)
-        planner = KickPlanner(cfg, world.variant)
+        planner = self._planners.get(world.variant)
+        if planner is None:  # kept: it caches the torso positions every kick of a leg shares
+            planner = self._planners[world.variant] = KickPlanner(cfg, world.variant)
         plan = planner.plan(estimate, heading, leg, t_interp)
 
         world.restore()

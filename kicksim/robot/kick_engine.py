@@ -25,6 +25,7 @@ from dataclasses import dataclass, field, fields, replace
 
 import numpy as np
 
+from kicksim.core.field import BALL_RADIUS_M
 from kicksim.robot import constants as C
 from kicksim.robot import kinematics as K
 from kicksim.robot.description import toe_centre
@@ -91,11 +92,27 @@ class KickEngineConfig:
     keep_kick_line: bool = True
     """When the joints' speed caps bind in the Kick state, put the foot back onto the kick line
     at its capped forward progress (see ``KickPlanner._back_onto_line``)."""
+    kick_line_passes: int = 1
+    """Passes of the line correction (``keep_kick_line``) for a plan no bound moved off its line:
+    each pass re-solves the capped swing with the foot put back onto the line at its capped
+    forward progress; one pass halves the deviation. More passes keep the foot closer to the
+    line but lengthen a saturated swing (three cut the longest kick from 3.9 to 2.5 m); the aim
+    correction fixes the rest at the ball instead. Bounded plans get one pass."""
+    aim_correction: bool = True
+    """Shift the kick line sideways so that the planned (speed-capped) toe path meets the ball
+    centred (:meth:`KickPlanner.plan`)."""
     synchronized_speed_limit: bool = False
     """Slow a whole state down when one joint hits its speed limit (keeps the foot on its line,
     but no swing can then be faster than the slowest joint allows)."""
     velocity_feedforward: float = 1.0
     """Fraction of the planned joint velocity given to the motors as a velocity target (0: none)."""
+    reuse_prefix: bool = True
+    """Simulate Check Ball and Shift Weight (the same for every kick of a leg) once and start
+    later kicks from a snapshot (see :func:`execute`)."""
+    release_ball: bool = True
+    """Finish a freely rolling ball's roll in closed form once it is clear of the robot."""
+    stop_when_stable: bool = True
+    """Stop simulating once the robot stands still on both feet after Place Foot Down."""
 
     def state_durations(self, interpolation_time_s: float) -> dict[str, float]:
         return {
@@ -236,6 +253,9 @@ class KickPlan:
     kick_point: np.ndarray
     states: list[StatePlan] = field(default_factory=list)
     bounded: bool = False
+    aim_offset_m: float = 0.0
+    """Sideways shift of the kick line (left of the kick direction positive) by the aim
+    correction (:meth:`KickPlanner.plan`)."""
     """True when a bound moved the swing foot off the exact kick line."""
 
     @property
@@ -251,13 +271,25 @@ def _ease(u):
     return 0.5 - 0.5 * np.cos(np.pi * np.clip(u, 0.0, 1.0))
 
 
-LINE_ITERATIONS = 1
-"""Passes of :meth:`KickPlanner._back_onto_line`: each re-solves and re-caps the swing, and each
-lengthens a saturated Kick state a little; one pass halves the deviation from the line."""
+BOUNDED_LINE_PASSES = 1
+"""Passes of :meth:`KickPlanner._back_onto_line` when a bound moved the swing off the exact line
+(``plan.bounded``; e.g. 30 deg outside kicks, where the ankle-roll limit clips): the clipped
+joints cannot follow further passes, which then bend the path the other way."""
+AIM_TOLERANCE_M = 2e-4
+"""The aim correction re-plans only when the planned toe would miss the ball centre by more."""
+TORSO_CACHE_SIZE = 64
+"""Torso positions kept by a planner, least recently used dropped first (the keyframes every
+kick of a leg shares stay)."""
+STATE_CACHE_SIZE = 16
+"""State plans kept by a planner (most recently used)."""
 REACH_BISECTIONS = 7
 """Bisection steps of the reach bound (resolution 1/128 of the way)."""
 COM_ITERATIONS = 4
-"""Fixed-point iterations placing the centre of mass (converges to 0.1 mm in two or three)."""
+"""Iterations placing the centre of mass over its target (Newton-like on the torso position with
+a secant estimate of how the centre of mass follows the torso: 0.1 mm in two or three)."""
+COM_GAIN = 0.75
+"""First estimate of d(centre of mass)/d(torso position): the legs stay on the ground, so the
+centre of mass moves about three quarters of a torso shift."""
 
 
 class KickPlanner:
@@ -267,25 +299,80 @@ class KickPlanner:
         self.config = config or KickEngineConfig()
         self.variant = variant
         self._torso_cache: dict = {}
+        self._state_cache: dict = {}
+        self._bounded = False
 
     # torso position so that the centre of mass lies over a ground point -----------------------
     def torso_for_com(self, soles: dict[str, np.ndarray], com_target_xy, torso_z: float,
                       start_xy=None) -> np.ndarray:
-        key = (tuple(np.round(soles["left"], 6)), tuple(np.round(soles["right"], 6)),
-               tuple(np.round(com_target_xy, 6)), round(torso_z, 6))
-        hit = self._torso_cache.get(key)
+        key = self._torso_key(soles, com_target_xy, torso_z)
+        hit = self._torso_cache.pop(key, None)
         if hit is not None:
+            self._torso_cache[key] = hit  # most recently used last
             return hit.copy()
-        torso = np.array([*(start_xy if start_xy is not None else com_target_xy), torso_z], float)
+        torso = self.torsos_for_com(np.asarray(soles["left"], float)[None],
+                                    np.asarray(soles["right"], float)[None], com_target_xy, torso_z,
+                                    start_xy=None if start_xy is None else np.asarray(start_xy)[None])[0]
+        self._remember_torso(key, torso)
+        return torso
+
+    def _prefill_torsos(self, leg, stance, swings, com_target_xy, torso_z) -> None:
+        """Solve several single-leg-support torso positions in one batch into the torso cache
+        (the same values :meth:`torso_for_com` computes one by one)."""
+        st = other(leg)
+        todo = []
+        for sw in swings:
+            soles = {leg: np.asarray(sw, float), st: np.asarray(stance, float)}
+            key = self._torso_key(soles, com_target_xy, torso_z)
+            if key not in self._torso_cache:
+                todo.append((key, soles))
+        if not todo:
+            return
+        torsos = self.torsos_for_com(np.array([t[1]["left"] for t in todo]),
+                                     np.array([t[1]["right"] for t in todo]), com_target_xy, torso_z)
+        for (key, _), torso in zip(todo, torsos, strict=True):
+            self._remember_torso(key, torso)
+
+    def _remember_torso(self, key, torso) -> None:
+        while len(self._torso_cache) >= TORSO_CACHE_SIZE:  # least recently used first
+            self._torso_cache.pop(next(iter(self._torso_cache)))
+        self._torso_cache[key] = torso.copy()
+
+    @staticmethod
+    def _torso_key(soles, com_target_xy, torso_z):
+        return (tuple(np.round(soles["left"], 6)), tuple(np.round(soles["right"], 6)),
+                tuple(np.round(com_target_xy, 6)), round(torso_z, 6))
+
+    def torsos_for_com(self, left, right, com_target_xy, torso_z: float, start_xy=None) -> np.ndarray:
+        """Batched: torso positions (N, 3) putting the centre of mass over ``com_target_xy`` for
+        sole positions ``left``, ``right`` (N, 3) in the kick frame (upright torso). A fixed point
+        on the torso's horizontal position; each row stops once its error is below 0.1 mm."""
+        left, right = np.asarray(left, float), np.asarray(right, float)
+        n = len(left)
+        target = np.asarray(com_target_xy, float)
+        torso = np.empty((n, 3))
+        torso[:, :2] = target if start_xy is None else start_xy
+        torso[:, 2] = torso_z
+        active = np.ones(n, bool)
+        gain = np.full((n, 2), COM_GAIN)
+        prev_t = prev_c = None
         for _ in range(COM_ITERATIONS):
-            q = self._joint_angles(torso[None], soles)
-            com = torso + K.centre_of_mass(q, self.variant)
-            err = np.asarray(com_target_xy) - com[:2]
-            torso[:2] += err
-            if np.abs(err).max() < 1e-4:
+            rows = np.flatnonzero(active)
+            ql, qr = self.solve(torso[rows], left[rows], right[rows], strict=False)
+            com = torso[rows, :2] + K.legs_centre_of_mass(ql, qr, ARM_POSE, self.variant)[:, :2]
+            err = target - com
+            if prev_t is not None:  # secant: how far the centre of mass moved per torso shift
+                dt = torso[rows, :2] - prev_t[rows]
+                dc = com - prev_c[rows]
+                ok = np.abs(dt) > 1e-9
+                gain[rows] = np.where(ok, np.clip(dc / np.where(ok, dt, 1.0), 0.3, 1.5), gain[rows])
+            prev_t = torso[:, :2].copy()
+            prev_c = np.zeros((n, 2))
+            prev_c[rows] = com
+            torso[rows, :2] += err / gain[rows]
+            active[rows] = np.abs(err).max(axis=1) >= 1e-4
+            if not active.any():
                 break
-        if len(self._torso_cache) < 256:
-            self._torso_cache[key] = torso.copy()
         return torso
 
     def _joint_angles(self, torso: np.ndarray, soles: dict[str, np.ndarray]) -> dict[str, float]:
@@ -305,25 +392,37 @@ class KickPlanner:
     def reachable(self, leg: str, stance, swing, com_xy, torso_z: float) -> bool:
         """The swing sole can be at ``swing`` with the centre of mass over ``com_xy``."""
         cfg = self.config
-        st = other(leg)
-        soles = {leg: np.asarray(swing, float), st: np.asarray(stance, float)}
-        torso = self.torso_for_com(soles, com_xy, torso_z)
+        swing = np.asarray(swing, float)
+        soles = {leg: swing, other(leg): np.asarray(stance, float)}
+        torso = self.torso_for_com(soles, com_xy, torso_z)  # cached: the plan reuses it
         ql, qr = self.solve(torso[None], soles["left"][None], soles["right"][None], strict=False)
         q = (ql if leg == "left" else qr)[0]
-        return bool(K.within_limits(q, leg, -cfg.joint_limit_tolerance_rad)
-                    and q[3] >= cfg.knee_min_rad)
+        return bool(K.within_limits(q, leg, -cfg.joint_limit_tolerance_rad) and q[3] >= cfg.knee_min_rad)
+
+    def _reachable_batch(self, leg: str, stance, swings, com_xy, torso_z: float) -> np.ndarray:
+        cfg = self.config
+        stances = np.broadcast_to(np.asarray(stance, float), swings.shape)
+        left, right = (swings, stances) if leg == "left" else (stances, swings)
+        torsos = self.torsos_for_com(left, right, com_xy, torso_z)
+        ql, qr = self.solve(torsos, left, right, strict=False)
+        q = ql if leg == "left" else qr
+        return K.within_limits(q, leg, -cfg.joint_limit_tolerance_rad) & (q[:, 3] >= cfg.knee_min_rad)
 
     def _reach(self, leg, stance, home, target, com_xy, torso_z) -> np.ndarray:
+        """The target, or the farthest point on the grid of 1/2^REACH_BISECTIONS of the way from
+        home towards it up to which every point is reachable (what bisection finds when
+        reachability is monotone along the way), evaluated in one batch."""
         if self.reachable(leg, stance, target, com_xy, torso_z):
-            return target
-        lo, hi = 0.0, 1.0  # fraction of the way from home to target
-        for _ in range(REACH_BISECTIONS):
-            mid = 0.5 * (lo + hi)
-            if self.reachable(leg, stance, home + mid * (target - home), com_xy, torso_z):
-                lo = mid
-            else:
-                hi = mid
-        return home + lo * (target - home)
+            return np.asarray(target)
+        n = 2**REACH_BISECTIONS
+        frac = np.arange(n + 1) / n
+        pts = home[None, :] + frac[:, None] * (np.asarray(target) - home)[None, :]
+        ok = self._reachable_batch(leg, stance, pts, com_xy, torso_z)
+        if ok[-1]:
+            return np.asarray(target)
+        bad = np.flatnonzero(~ok)
+        k = max(0, int(bad[0]) - 1)
+        return home + frac[k] * (target - home)
 
     def standard_pose(self) -> dict[str, float]:
         """Joint angles of the standard (Check Ball) pose: both feet down, centre of mass between."""
@@ -337,6 +436,51 @@ class KickPlanner:
         return {"left": np.array([0.0, half, 0.0]), "right": np.array([0.0, -half, 0.0])}
 
     def plan(self, ball_estimate, heading_rad: float, leg: str, interpolation_time_s: float) -> KickPlan:
+        """The kick's plan. With ``config.aim_correction`` (and the line not bounded), a swing
+        whose speed-capped path (FK of its joint targets) would meet the ball off the kick line
+        is re-planned once with the line shifted sideways by that miss, so that the toe meets
+        the ball centred (``plan.aim_offset_m``)."""
+        ball = np.asarray(ball_estimate, float)
+        cfg = self.config
+        if not (cfg.aim_correction and cfg.keep_kick_line):
+            return self._plan_once(ball, heading_rad, leg, interpolation_time_s)
+        # probe up to the Kick state (its state plans are cached for the full plan)
+        probe = self._plan_once(ball, heading_rad, leg, interpolation_time_s, stop_after="kick")
+        miss = float("nan") if probe.bounded else self.contact_offset(probe, ball)
+        if not abs(miss) > AIM_TOLERANCE_M:  # also NaN: the path never reaches the ball
+            return self._plan_once(ball, heading_rad, leg, interpolation_time_s)
+        n = np.array([-math.sin(heading_rad), math.cos(heading_rad)])
+        shifted = self._plan_once(ball - miss * n, heading_rad, leg, interpolation_time_s)
+        if shifted.bounded:
+            return self._plan_once(ball, heading_rad, leg, interpolation_time_s)
+        shifted.ball_estimate = ball
+        shifted.aim_offset_m = -miss
+        return shifted
+
+    def contact_offset(self, plan: KickPlan, ball) -> float:
+        """Sideways offset (m, left of the kick direction positive) of the kick point from the
+        ball centre where the planned Kick-state path (FK of the capped joint targets, stance
+        foot fixed) first reaches the ball's surface; NaN if it never does."""
+        leg, h = plan.leg, plan.heading_rad
+        kick = next(st for st in plan.states if st.name == "kick")
+        q = kick.targets
+        lo = 0 if leg == "left" else 6
+        so = 6 - lo
+        stance = np.array([0.0, side_sign(other(leg)) * self.config.foot_spacing_m / 2, 0.0])
+        swing = (stance[None, :] - K.leg_fk(q[:, so:so + 6], other(leg))[:, :3, 3]
+                 + K.leg_fk(q[:, lo:lo + 6], leg)[:, :3, 3])
+        rel = swing[:, :2] + kick_point_offset(leg, h) - np.asarray(ball, float)[None, :]
+        u = np.array([math.cos(h), math.sin(h)])
+        n = np.array([-u[1], u[0]])
+        progress, lateral = rel @ u, rel @ n
+        i = int(np.searchsorted(progress, -BALL_RADIUS_M))
+        if i == 0 or i >= len(progress) or not np.all(np.diff(progress[: i + 1]) > 0):
+            return float("nan")
+        f = (-BALL_RADIUS_M - progress[i - 1]) / (progress[i] - progress[i - 1])
+        return float(lateral[i - 1] + f * (lateral[i] - lateral[i - 1]))
+
+    def _plan_once(self, ball_estimate, heading_rad: float, leg: str, interpolation_time_s: float,
+                   stop_after: str | None = None) -> KickPlan:
         cfg = self.config
         s = side_sign(leg)
         st_leg = other(leg)
@@ -360,6 +504,7 @@ class KickPlanner:
         swing_kick = np.array([kick_xy[0], kick_xy[1], lift])
         # reach bound: pull a target towards the lifted home position until the leg reaches it
         # with the sole level, every joint inside its limits and the knee bent (no singularity)
+        self._prefill_torsos(leg, stance, [swing_align, swing_kick], com_one_foot, z)
         for name in ("align", "kick"):
             target = swing_align if name == "align" else swing_kick
             reached = self._reach(leg, stance, swing_lift_home, target, com_one_foot, z)
@@ -385,16 +530,31 @@ class KickPlanner:
             ("place_foot_down", cfg.place_foot_down_s, torso_shift, swing_home),
             ("shift_weight_back", cfg.shift_weight_back_s, torso_std, swing_home),
         ]
+        self._bounded = bounded
         plan = KickPlan(leg=leg, heading_rad=heading_rad, interpolation_time_s=interpolation_time_s,
                         ball_estimate=np.asarray(ball_estimate, float), align_point=align_pt,
                         kick_point=kick_pt, bounded=bounded)
         prev_torso, prev_swing = torso_std, swing_home
         q_prev = None
         for name, dur, torso_end, swing_end in keys:
-            q, motion_s = self._state_targets(name, dur, prev_torso, torso_end, prev_swing,
-                                              swing_end, stance, leg, q_prev)
+            # cached by their exact inputs: Check Ball and Shift Weight are the same for every
+            # kick of a leg, and plan() probes a kick up to its Kick state before planning it
+            key = (name, leg, dur, np.asarray(prev_torso, float).tobytes(),
+                   np.asarray(torso_end, float).tobytes(), np.asarray(prev_swing, float).tobytes(),
+                   np.asarray(swing_end, float).tobytes(), np.asarray(stance, float).tobytes(),
+                   None if q_prev is None else q_prev.tobytes(), bounded)
+            hit = self._state_cache.pop(key, None)
+            if hit is None:
+                hit = self._state_targets(name, dur, prev_torso, torso_end, prev_swing,
+                                          swing_end, stance, leg, q_prev)
+                while len(self._state_cache) >= STATE_CACHE_SIZE:
+                    self._state_cache.pop(next(iter(self._state_cache)))
+            self._state_cache[key] = hit  # most recently used last
+            q, motion_s = hit[0].copy(), hit[1]
             q_prev = q[-1]
             plan.states.append(StatePlan(name, dur, q, np.asarray(swing_end, float), motion_s))
+            if name == stop_after:
+                break
             prev_torso, prev_swing = torso_end, swing_end
         return plan
 
@@ -437,7 +597,8 @@ class KickPlanner:
             motion *= ratio * 1.01
         q_lim = _rate_limit(q, q_prev)
         if name == "kick" and self.config.keep_kick_line and len(q_lim) > 1:
-            for _ in range(LINE_ITERATIONS):
+            passes = BOUNDED_LINE_PASSES if self._bounded else self.config.kick_line_passes
+            for _ in range(passes):
                 q_lim = self._back_onto_line(q_lim, q_prev, torso0, torso1, swing0, swing1,
                                              stance, leg)
         return q_lim, motion
@@ -510,6 +671,15 @@ class Execution:
     """Swing sole pose (kick frame, 4x4) at the end of each state."""
     trace: list[tuple[float, str]] = field(default_factory=list)
     """(time, state) at each state entry, in order."""
+    stable_at_s: float | None = None
+    """When the robot first stood still on both flat feet after Place Foot Down (with
+    ``stop_when_stable`` the simulation stopped there; None: it never did)."""
+    fell_at_s: float | None = None
+    """When the fall was detected."""
+    released_at_s: float | None = None
+    """When the ball was released to roll in closed form (None: it was stepped to rest)."""
+    simulated_s: float = 0.0
+    """Robot time actually simulated."""
 
 
 FALL_TILT_RAD = math.radians(45.0)
@@ -529,9 +699,52 @@ def leg_forces(config: KickEngineConfig, swing_leg: str | None) -> list[float]:
     return out
 
 
+PREFIX_STATES = ("check_ball", "shift_weight")
+"""States whose joint targets do not depend on the ball or the heading (only on the leg): their
+simulation is the same for every kick of a leg and is replayed from a snapshot."""
+RELEASE_AFTER_STEPS = 8
+"""The ball is released (its roll computed in closed form) once no robot link has touched it for
+this many physics steps (20 ms) and ``world.ball_free_of_robot()`` holds."""
+STABLE_TILT_RAD = math.radians(10.0)
+STABLE_SPEED_MPS = 0.05
+STABLE_RATE_RAD_S = 0.3
+STABLE_MARGIN_M = 0.01
+"""Statically stable: both feet on the ground, the centre of mass at least 1 cm inside the
+support polygon, the torso within 10 deg of upright, moving slower than 5 cm/s and turning
+slower than 0.3 rad/s."""
+
+
+def ball_clear_of_feet(ball_xy, config: KickEngineConfig, margin_m: float = 0.005) -> bool:
+    """The ball (kick frame) does not touch either foot standing in the standard pose: then the
+    robot's Check Ball and Shift Weight do not depend on where the ball is."""
+    half = config.foot_spacing_m / 2
+    r = BALL_RADIUS_M + margin_m
+    for leg in C.LEGS:
+        cy = side_sign(leg) * (half + C.SOLE_OUTBOARD_Y)
+        dx = max(C.SOLE_HEEL_X - ball_xy[0], 0.0, ball_xy[0] - C.SOLE_TOE_X)
+        dy = max(abs(ball_xy[1] - cy) - C.SOLE_WIDTH / 2, 0.0)
+        if math.hypot(dx, dy) < r:
+            return False
+    return True
+
+
 def execute(world, plan: KickPlan, config: KickEngineConfig, *, on_frame=None) -> Execution:
     """Run the plan in ``world``: command joints at 100 Hz, step the physics, watch the ball/foot
-    contact and falls. ``on_frame(world, state, t)`` is called every control tick (rendering)."""
+    contact and falls. ``on_frame(world, state, t)`` is called every control tick (rendering).
+
+    Three shortcuts keep the physics of the kick and only skip what cannot change the outcome
+    (each can be switched off in :class:`KickEngineConfig`; none is taken while rendering):
+
+    - ``reuse_prefix``: Check Ball and Shift Weight are the same for every kick of a leg (their
+      targets do not depend on the ball); they are simulated once with the ball out of the way,
+      snapshotted, and every kick starts Align from the snapshot with its ball placed at rest.
+    - ``release_ball``: once the kicked ball rolls freely, clear of the robot and moving away
+      from it, it leaves the simulation and its roll is finished in closed form
+      (``World.roll_to_rest``).
+    - ``stop_when_stable``: after Place Foot Down, the simulation stops as soon as the robot
+      stands still on both flat feet (the rest of Shift Weight Back is a slow centre-of-mass
+      shift between the feet); the remaining states still count in ``state_times_s``.
+    """
     robot = world.robot
     names = plan.leg_joint_names
     idx = [robot.joint_index[n] for n in names]
@@ -543,27 +756,118 @@ def execute(world, plan: KickPlan, config: KickEngineConfig, *, on_frame=None) -
     t = 0.0
     watch_contact = ("align", "kick", "move_foot_back")
     tick = 0
-    q_last = plan.states[0].targets[0]
-    for st in plan.states:
+    first = 0
+    ball_xy = world.ball_position()[:2].copy()
+    n_prefix = 0
+    while n_prefix < len(plan.states) and plan.states[n_prefix].name in PREFIX_STATES:
+        n_prefix += 1
+    key = None
+    if (config.reuse_prefix and on_frame is None and n_prefix > 0
+            and hasattr(world, "restore_snapshot") and ball_clear_of_feet(ball_xy, config)):
+        key = ("prefix", plan.leg, tuple(forces), tuple(gains), config.velocity_feedforward,
+               b"".join(st.targets.tobytes() for st in plan.states[:n_prefix]))
+        snap = world.restore_snapshot(key)
+        if snap is None:
+            world.place_ball(*PREFIX_BALL_XY)  # out of the way
+            out, t, tick = _run_states(world, plan, config, out, 0, n_prefix, idx, forces, gains,
+                                       speeds, substeps, watch_contact, t, tick, None)
+            if not out.fell:
+                world.save_snapshot(key, (out, t, tick))
+                # continue exactly as every later kick will: from the kick's start state into
+                # the snapshot (a restored state continues a little differently from a live one)
+                world.restore()
+                world.place_ball(*ball_xy)
+                snap = world.restore_snapshot(key)
+            else:  # never happens in the standard pose; replay it live with the ball in place
+                return _execute_live(world, plan, config, on_frame, ball_xy)
+        out0, t, tick = snap
+        out = Execution(contact=out0.contact, fell=out0.fell, fell_at_s=out0.fell_at_s,
+                        state_times_s=dict(out0.state_times_s),
+                        swing_sole_at_end=dict(out0.swing_sole_at_end), trace=list(out0.trace))
+        world.place_ball(*ball_xy)
+        first = n_prefix
+    out, t, tick = _run_states(world, plan, config, out, first, len(plan.states), idx, forces, gains,
+                               speeds, substeps, watch_contact, t, tick, on_frame)
+    return out
+
+
+PREFIX_BALL_XY = (1.0, 0.0)
+"""Where the ball waits (kick frame) while the shared prefix is simulated."""
+
+
+def _execute_live(world, plan, config, on_frame, ball_xy):
+    """Start over and simulate the whole plan live (the shared prefix fell: not snapshotted)."""
+    world.restore()
+    world.place_ball(*ball_xy)
+    return execute(world, plan, replace(config, reuse_prefix=False), on_frame=on_frame)
+
+
+def _run_states(world, plan, config, out, first, last, idx, forces, gains, speeds, substeps,
+                watch_contact, t, tick, on_frame):
+    robot = world.robot
+    q_last = plan.states[first - 1].targets[-1] if first > 0 else plan.states[0].targets[0]
+    release = config.release_ball and on_frame is None and hasattr(world, "release_ball")
+    check_stable = on_frame is None and hasattr(world, "statically_stable")
+    stop = config.stop_when_stable and check_stable
+    names = [st.name for st in plan.states]
+    feet_down_from = names.index("place_foot_down") + 1 if "place_foot_down" in names else len(names)
+    released = False
+    touched_at = -1  # physics step of the last robot/ball touch
+    step_no = 0
+    watching = False
+    for si in range(first, last):
+        st = plan.states[si]
         out.trace.append((t, st.name))
-        watch = st.name in watch_contact
+        count_contact = st.name in watch_contact
+        watching = watching or count_contact
         vel = np.diff(np.vstack([q_last, st.targets]), axis=0) / CONTROL_PERIOD_S
         q_last = st.targets[-1]
-        for k in range(len(st.targets)):
-            robot.command(idx, st.targets[k].tolist(), forces, gains, speeds,
-                          (config.velocity_feedforward * vel[k]).tolist())
+        targets = st.targets.tolist()
+        feedforward = (config.velocity_feedforward * vel).tolist()
+        for k in range(len(targets)):
+            robot.command(idx, targets[k], forces, gains, speeds, feedforward[k])
             for _ in range(substeps):
                 world.step()
-                if watch and not out.contact and world.foot_touches_ball():
-                    out.contact = True
+                step_no += 1
+                if watching and not released:
+                    links = world.robot_ball_links()
+                    if links:
+                        touched_at = step_no
+                        if count_contact and not out.contact and links & robot.foot_links:
+                            out.contact = True
             t += CONTROL_PERIOD_S
             tick += 1
             if not out.fell and tick % FALL_CHECK_TICKS == 0 and robot_fell(world):
                 out.fell = True
+                out.fell_at_s = t
             if on_frame is not None:
                 on_frame(world, st.name, t)
+            if (release and not released and out.contact and step_no - touched_at >= RELEASE_AFTER_STEPS
+                    and world.ball_free_of_robot()):
+                world.release_ball()
+                released = True
+                out.released_at_s = t
+            if (check_stable and out.stable_at_s is None and si >= feet_down_from and not out.fell
+                    and world.statically_stable(tilt_rad=STABLE_TILT_RAD, speed_mps=STABLE_SPEED_MPS,
+                                                rate_rad_s=STABLE_RATE_RAD_S,
+                                                margin_m=STABLE_MARGIN_M)):
+                out.stable_at_s = t
+                if stop:
+                    break
         out.state_times_s[st.name] = len(st.targets) * CONTROL_PERIOD_S
         out.swing_sole_at_end[st.name] = world.sole_in_kick_frame(plan.leg)
+        if stop and out.stable_at_s is not None:
+            break
+    if stop and out.stable_at_s is not None:
+        # statically stable on both feet: the rest of the plan is a slow shift between the feet
+        for st in plan.states[si + 1:last]:
+            out.trace.append((t, st.name))
+            out.state_times_s[st.name] = len(st.targets) * CONTROL_PERIOD_S
+            out.swing_sole_at_end[st.name] = world.sole_in_kick_frame(plan.leg)
+        out.simulated_s = t
+        return out, t, tick
+    if last < len(plan.states):
+        return out, t, tick
     settle = int(round(config.settle_s / CONTROL_PERIOD_S))
     for _ in range(settle):
         for _ in range(substeps):
@@ -573,7 +877,9 @@ def execute(world, plan: KickPlan, config: KickEngineConfig, *, on_frame=None) -
             on_frame(world, "settle", t)
     if not out.fell and robot_fell(world):
         out.fell = True
-    return out
+        out.fell_at_s = t
+    out.simulated_s = t
+    return out, t, tick
 
 
 FALL_CHECK_TICKS = 2

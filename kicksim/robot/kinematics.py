@@ -25,25 +25,29 @@ _B = C.TIBIA_LENGTH
 _TILT = C.HIP_YAW_PITCH_TILT
 
 
-def rot_x(a):
+def _rot(a, i: int, j: int, k: int):
+    """Rotation (…, 3, 3) by angle(s) ``a`` about axis ``k``, in the plane of axes (i, j)."""
     a = np.asarray(a, dtype=float)
     c, s = np.cos(a), np.sin(a)
-    o, z = np.ones_like(a), np.zeros_like(a)
-    return np.stack([np.stack([o, z, z], -1), np.stack([z, c, -s], -1), np.stack([z, s, c], -1)], -2)
+    R = np.zeros(a.shape + (3, 3))
+    R[..., k, k] = 1.0
+    R[..., i, i] = c
+    R[..., i, j] = -s
+    R[..., j, i] = s
+    R[..., j, j] = c
+    return R
+
+
+def rot_x(a):
+    return _rot(a, 1, 2, 0)
 
 
 def rot_y(a):
-    a = np.asarray(a, dtype=float)
-    c, s = np.cos(a), np.sin(a)
-    o, z = np.ones_like(a), np.zeros_like(a)
-    return np.stack([np.stack([c, z, s], -1), np.stack([z, o, z], -1), np.stack([-s, z, c], -1)], -2)
+    return _rot(a, 2, 0, 1)
 
 
 def rot_z(a):
-    a = np.asarray(a, dtype=float)
-    c, s = np.cos(a), np.sin(a)
-    o, z = np.ones_like(a), np.zeros_like(a)
-    return np.stack([np.stack([c, -s, z], -1), np.stack([s, c, z], -1), np.stack([z, z, o], -1)], -2)
+    return _rot(a, 0, 1, 2)
 
 
 def axis_angle(axis, angle) -> np.ndarray:
@@ -124,6 +128,85 @@ def centre_of_mass(angles: dict[str, float], variant: str = C.DEFAULT_VARIANT) -
     return masses @ pts / masses.sum()
 
 
+_REST_CACHE: dict = {}
+_EYE3 = np.eye(3)
+_LEG_CHAIN_CACHE: dict = {}
+
+
+def _leg_chains(variant: str):
+    """Per leg: the serial chain from the torso (origin, unit axis or None, link mass, link com)."""
+    hit = _LEG_CHAIN_CACHE.get(variant)
+    if hit is None:
+        inertials = C.link_inertials(variant)
+        hit = {}
+        for leg in C.LEGS:
+            chain, link = [], C.TORSO
+            first = C.JOINT_BY_NAME[C.LEG_JOINTS[leg][0]]
+            j = first
+            while j is not None:
+                if j.axis is None:
+                    axis = None
+                else:  # Rodrigues: R = I + sin(q) K + (1 - cos(q)) K²
+                    k = np.asarray(j.axis, float) / np.linalg.norm(j.axis)
+                    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+                    axis = (K, K @ K)
+                li = inertials.get(j.child)
+                chain.append((np.asarray(j.origin, float), axis,
+                              0.0 if li is None else li.mass,
+                              np.zeros(3) if li is None else np.asarray(li.com, float)))
+                link = j.child
+                j = next((k for k in C.JOINTS if k.parent == link), None)
+            hit[leg] = chain
+        _LEG_CHAIN_CACHE[variant] = hit
+    return hit
+
+
+def _rest_of_body(angles_key: tuple, variant: str):
+    """Mass and mass-weighted centre (torso frame) of every link outside the two legs."""
+    key = (variant, angles_key)
+    hit = _REST_CACHE.get(key)
+    if hit is None:
+        inertials = C.link_inertials(variant)
+        leg_links = {C.JOINT_BY_NAME[n].child for leg in C.LEGS for n in C.LEG_JOINTS[leg]}
+        leg_links |= {C.SOLE[leg] for leg in C.LEGS}
+        frames = link_frames(dict(angles_key))
+        m, mp = 0.0, np.zeros(3)
+        for n, li in inertials.items():
+            if n in leg_links:
+                continue
+            T = frames[n]
+            m += li.mass
+            mp += li.mass * (T[:3, :3] @ np.asarray(li.com) + T[:3, 3])
+        hit = (m, mp)
+        if len(_REST_CACHE) < 64:
+            _REST_CACHE[key] = hit
+    return hit
+
+
+def legs_centre_of_mass(ql, qr, other_angles: dict[str, float], variant: str = C.DEFAULT_VARIANT):
+    """Whole-body centre of mass (…, 3) in the torso frame for leg joints ``ql``, ``qr`` (…, 6),
+    the other joints at ``other_angles``: batched, the same as :func:`centre_of_mass`."""
+    rest_m, rest_mp = _rest_of_body(tuple(sorted(other_angles.items())), variant)
+    ql, qr = np.asarray(ql, float), np.asarray(qr, float)
+    total_m = rest_m
+    mp = np.broadcast_to(rest_mp, ql.shape[:-1] + (3,)).copy()
+    for leg, q in (("left", ql), ("right", qr)):
+        R = np.broadcast_to(np.eye(3), q.shape[:-1] + (3, 3))
+        t = np.zeros(q.shape[:-1] + (3,))
+        k = 0
+        for origin, axis, mass, com in _leg_chains(variant)[leg]:
+            t = t + R @ origin
+            if axis is not None:
+                Km, K2 = axis
+                a = q[..., k][..., None, None]
+                R = R @ (_EYE3 + np.sin(a) * Km + (1 - np.cos(a)) * K2)
+                k += 1
+            if mass:
+                total_m += mass
+                mp += mass * (R @ com + t)
+    return mp / total_m
+
+
 # --- inverse kinematics ----------------------------------------------------------------------
 class IKError(ValueError):
     """A target pose the leg cannot reach."""
@@ -200,7 +283,7 @@ def legs_ik(left_sole, right_sole, *, strict: bool = True) -> tuple[np.ndarray, 
     ql = leg_ik(left_sole, "left", strict=strict)
     qr = leg_ik(right_sole, "right", strict=strict)
     yaw_pitch = 0.5 * (ql[..., 0] + qr[..., 0])
-    if np.allclose(ql[..., 0], qr[..., 0], atol=1e-12):
+    if np.all(np.abs(ql[..., 0] - qr[..., 0]) <= 1e-12 + 1e-5 * np.abs(qr[..., 0])):  # np.allclose
         return ql, qr
     return (leg_ik_fixed_yaw_pitch(left_sole, "left", yaw_pitch, strict=strict),
             leg_ik_fixed_yaw_pitch(right_sole, "right", yaw_pitch, strict=strict))
@@ -222,6 +305,12 @@ def clip_to_limits(q, leg: str) -> np.ndarray:
 
 def sole_pose_from(x, y, z, yaw=0.0) -> np.ndarray:
     """A level sole pose (…, 4, 4) at (x, y, z) with ``yaw`` about z."""
+    if np.isscalar(yaw) and yaw == 0.0:  # level and unyawed: the common case, no trigonometry
+        x, y, z = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (x, y, z)))
+        T = np.zeros(x.shape + (4, 4))
+        T[..., 0, 0] = T[..., 1, 1] = T[..., 2, 2] = T[..., 3, 3] = 1.0
+        T[..., 0, 3], T[..., 1, 3], T[..., 2, 3] = x, y, z
+        return T
     x, y, z, yaw = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (x, y, z, yaw)))
     T = np.broadcast_to(np.eye(4), x.shape + (4, 4)).copy()
     T[..., :3, :3] = rot_z(yaw)

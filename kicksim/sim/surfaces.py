@@ -55,6 +55,33 @@ class Surface:
             return speed_mps / c
         return speed_mps / c - a0 / c**2 * math.log1p(c * speed_mps / a0)
 
+    def stop_time(self, speed_mps: float, rest_speed_mps: float = 0.0) -> float:
+        """Time (s) until a ball rolling at ``speed_mps`` slows to ``rest_speed_mps``.
+
+        Under dv/dt = -(a0 + c v): v(t) = (v0 + a0/c) e^(-ct) - a0/c, so
+        t = ln((v0 + a0/c) / (v_rest + a0/c)) / c (c = 0: (v0 - v_rest) / a0)."""
+        a0, c = self.rolling_deceleration_mps2, self.rolling_drag_per_s
+        if speed_mps <= rest_speed_mps:
+            return 0.0
+        if c <= 0:
+            return (speed_mps - rest_speed_mps) / a0
+        if a0 <= 0 and rest_speed_mps <= 0:
+            return math.inf
+        k = a0 / c
+        return math.log((speed_mps + k) / (rest_speed_mps + k)) / c
+
+    def roll_distance(self, speed_mps: float, time_s: float) -> float:
+        """Distance (m) covered in ``time_s`` by a ball rolling at ``speed_mps`` at the start
+        (the integral of v(t) up to ``time_s``, capped at the stop time)."""
+        a0, c = self.rolling_deceleration_mps2, self.rolling_drag_per_s
+        t = min(time_s, self.stop_time(speed_mps))
+        if t <= 0:
+            return 0.0
+        if c <= 0:
+            return speed_mps * t - 0.5 * a0 * t * t
+        k = a0 / c
+        return (speed_mps + k) * -math.expm1(-c * t) / c - k * t
+
 
 _BOUNDS = {
     "rolling_deceleration_mps2": (0.0, 5.0),

@@ -56,8 +56,57 @@ BALL_ON_CARPET_TOLERANCE_M = 0.01
 """Rolling resistance acts while the ball's centre is at most this above its resting height
 (the long rolling steps let the contact jitter by a few millimetres)."""
 
+BALL_FREE_HEIGHT_M = 0.002
+"""A ball is *on the ground* for release when its centre is at most this above its resting height."""
+BALL_FREE_VERTICAL_MPS = 0.05
+"""... and its vertical speed is below this (no bounce left)."""
+BALL_FREE_SLIP_MPS = 0.02
+"""... and its contact point slips slower than this (it rolls: the closed form applies)."""
+BALL_FREE_CLEARANCE_M = 0.30
+"""... and its centre is this far (horizontally) from the torso and moving away: the feet reach
+at most 0.10 (sole) + 0.11 (toe) + 0.0325 (ball radius) = 0.24 m ahead of the torso."""
+
 JOINT_SPEED_CEILING = 3.0
+
+MAX_SNAPSHOTS = 16
 """Multiple of the no-load speed at which Bullet's hard joint-speed clamp sits."""
+
+
+def convex_hull(points) -> list[tuple[float, float]]:
+    """Counter-clockwise convex hull of 2-D points (Andrew's monotone chain)."""
+    pts = sorted(set(points))
+    if len(pts) <= 2:
+        return pts
+
+    def cross(o, a, b):
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: list = []
+    for q in pts:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], q) <= 0:
+            lower.pop()
+        lower.append(q)
+    upper: list = []
+    for q in reversed(pts):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], q) <= 0:
+            upper.pop()
+        upper.append(q)
+    return lower[:-1] + upper[:-1]
+
+
+def inside_margin(point, hull) -> float:
+    """Distance of ``point`` inside the counter-clockwise convex polygon ``hull`` to its nearest
+    edge (negative outside; -inf for fewer than three vertices)."""
+    if len(hull) < 3:
+        return -math.inf
+    best = math.inf
+    for (x0, y0), (x1, y1) in zip(hull, hull[1:] + hull[:1], strict=True):
+        ex, ey = x1 - x0, y1 - y0
+        length = math.hypot(ex, ey)
+        if length == 0:
+            continue
+        best = min(best, (ex * (point[1] - y0) - ey * (point[0] - x0)) / length)
+    return best
 
 
 class Robot:
@@ -77,6 +126,9 @@ class Robot:
         self.motor_indices = [self.joint_index[n] for n in self.motors]
         self.foot_links = {self.link_index[C.L_FOOT], self.link_index[C.R_FOOT]}
         self._torso_com = np.array(p.getDynamicsInfo(body, -1, physicsClientId=client)[3])
+        self._masses: list[float] | None = None
+        self._speeds_set = None
+        self._link_ids: list[int] = []
 
     def sole_pose(self, leg: str) -> np.ndarray:
         """4x4 pose of the sole frame in the world frame (the sole is welded 45.11 mm below the
@@ -125,10 +177,39 @@ class Robot:
         """Position (and feed-forward velocity) targets for the joints: each motor gives at most
         ``forces`` (N·m) and turns at most ``max_speeds`` (rad/s, its no-load speed)."""
         vel = velocities if velocities is not None else [0.0] * len(indices)
-        for i, q, dq, f, g, v in zip(indices, targets, vel, forces, gains, max_speeds, strict=True):
-            p.setJointMotorControl2(self.body, i, p.POSITION_CONTROL, targetPosition=q,
-                                    targetVelocity=dq, force=f, positionGain=g, velocityGain=1.0,
-                                    maxVelocity=v, physicsClientId=self.client)
+        key = (tuple(indices), tuple(max_speeds))
+        if key != self._speeds_set:
+            for i, q, dq, f, g, v in zip(indices, targets, vel, forces, gains, max_speeds, strict=True):
+                p.setJointMotorControl2(self.body, i, p.POSITION_CONTROL, targetPosition=q,
+                                        targetVelocity=dq, force=f, positionGain=g, velocityGain=1.0,
+                                        maxVelocity=v, physicsClientId=self.client)
+            self._speeds_set = key
+            return
+        # the motors keep the speed limit set above (the array call has no maxVelocity and
+        # leaves it as it is); one call instead of twelve
+        p.setJointMotorControlArray(self.body, indices, p.POSITION_CONTROL, targetPositions=targets,
+                                    targetVelocities=vel, forces=forces, positionGains=gains,
+                                    velocityGains=[1.0] * len(indices), physicsClientId=self.client)
+
+    def forget_motor_settings(self) -> None:
+        """The next :meth:`command` sets every motor's speed limit again."""
+        self._speeds_set = None
+
+    def centre_of_mass_xy(self) -> tuple[float, float]:
+        """Horizontal position of the whole robot's centre of mass (world frame)."""
+        if self._masses is None:
+            self._masses = [p.getDynamicsInfo(self.body, i, physicsClientId=self.client)[0]
+                            for i in range(-1, p.getNumJoints(self.body, physicsClientId=self.client))]
+            self._link_ids = list(range(len(self._masses) - 1))
+        base, _ = p.getBasePositionAndOrientation(self.body, physicsClientId=self.client)
+        m = self._masses
+        x, y, total = m[0] * base[0], m[0] * base[1], m[0]
+        for mi, st in zip(m[1:], p.getLinkStates(self.body, self._link_ids, physicsClientId=self.client),
+                          strict=True):
+            x += mi * st[0][0]
+            y += mi * st[0][1]
+            total += mi
+        return x / total, y / total
 
     def links_touching(self, other: int) -> set[int]:
         return {c[3] for c in p.getContactPoints(self.body, other, physicsClientId=self.client)}
@@ -151,6 +232,7 @@ class World:
         cid = self.client
         p.setGravity(0, 0, -9.81, physicsClientId=cid)
         p.setPhysicsEngineParameter(fixedTimeStep=time_step_s, numSolverIterations=solver_iterations,
+                                    deterministicOverlappingPairs=1,
                                     physicsClientId=cid)
         plane = p.createCollisionShape(p.GEOM_PLANE, physicsClientId=cid)
         carpet = p.createVisualShape(
@@ -198,6 +280,11 @@ class World:
         self._ball_inertia = inertia
         self._torso_mass = p.getDynamicsInfo(body, -1, physicsClientId=cid)[0]
         self._saved: int | None = None
+        self._snapshots: dict = {}
+        self._ball_simulated = True
+        self._ball_may_move = True
+        self.released: tuple[np.ndarray, np.ndarray] | None = None
+        """(position, velocity) in the world frame of a ball taken out by :meth:`release_ball`."""
         self.kick_frame = np.eye(4)
 
     # --- lifecycle ---------------------------------------------------------------------------
@@ -208,10 +295,48 @@ class World:
         self._saved = p.saveState(physicsClientId=self.client)
 
     def restore(self) -> None:
+        self._ball_may_move = True
+        self.robot.forget_motor_settings()
         p.restoreState(self._saved, physicsClientId=self.client)
         p.setPhysicsEngineParameter(fixedTimeStep=self.time_step_s, physicsClientId=self.client)
         p.changeDynamics(self.robot.body, -1, mass=self._torso_mass, physicsClientId=self.client)
         self._robot_collisions(True)
+        self._ball_in_simulation(True)
+
+    def save_snapshot(self, key, data) -> None:
+        """Remember the current state under ``key`` with ``data`` (see :meth:`restore_snapshot`).
+        Used for the part of a kick that is the same for every kick (Check Ball, Shift Weight)."""
+        if key in self._snapshots:
+            return
+        if len(self._snapshots) >= MAX_SNAPSHOTS:
+            old = next(iter(self._snapshots))
+            p.removeState(self._snapshots.pop(old)[0], physicsClientId=self.client)
+        self._snapshots[key] = (p.saveState(physicsClientId=self.client), data)
+
+    def restore_snapshot(self, key):
+        """Restore the state saved under ``key`` and return its data; None if there is none.
+        The dynamics switched by :meth:`restore` (masses, collision filters) are not part of a
+        snapshot: snapshots are taken and restored between ``restore()`` and the kick's end."""
+        hit = self._snapshots.get(key)
+        if hit is None:
+            return None
+        self._ball_may_move = True
+        self.robot.forget_motor_settings()
+        p.restoreState(hit[0], physicsClientId=self.client)
+        p.setPhysicsEngineParameter(fixedTimeStep=self.time_step_s, physicsClientId=self.client)
+        return hit[1]
+
+    def _ball_in_simulation(self, on: bool) -> None:
+        if on == self._ball_simulated:
+            return
+        p.setCollisionFilterGroupMask(self.ball, -1, 1 if on else 0, -1 if on else 0,
+                                      physicsClientId=self.client)
+        p.changeDynamics(self.ball, -1, mass=BALL_MASS_KG if on else 0.0, physicsClientId=self.client)
+        if on:
+            p.changeDynamics(self.ball, -1, localInertiaDiagonal=(self._ball_inertia,) * 3,
+                             physicsClientId=self.client)
+        self._ball_simulated = on
+        self.released = None
 
     def _robot_collisions(self, on: bool) -> None:
         for i in range(-1, p.getNumJoints(self.robot.body, physicsClientId=self.client)):
@@ -227,8 +352,20 @@ class World:
     def step(self, dt: float | None = None) -> None:
         """One physics step, with the carpet's rolling resistance applied to the ball first."""
         cid = self.client
-        (vx, vy, _), _ = p.getBaseVelocity(self.ball, physicsClientId=cid)
-        speed2 = vx * vx + vy * vy
+        if not self._ball_simulated:  # released: its roll is computed in closed form
+            t0 = time.perf_counter()
+            p.stepSimulation(physicsClientId=cid)
+            self.step_wall_s += time.perf_counter() - t0
+            self.steps += 1
+            return
+        if not self._ball_may_move and self.steps % 4:
+            # a ball placed at rest stays at rest until something touches it: look every 4th
+            # step (and whenever the robot touches it, robot_ball_links), not every step
+            speed2 = 0.0
+        else:
+            (vx, vy, _), _ = p.getBaseVelocity(self.ball, physicsClientId=cid)
+            speed2 = vx * vx + vy * vy
+            self._ball_may_move = speed2 > 1e-8
         if speed2 > 1e-8:  # below 0.1 mm/s the ball is at rest
             pos = p.getBasePositionAndOrientation(self.ball, physicsClientId=cid)[0]
             if pos[2] < BALL_RADIUS_M + BALL_ON_CARPET_TOLERANCE_M:  # on the carpet
@@ -252,6 +389,7 @@ class World:
         take longer steps: only the ball is left moving. :meth:`restore` brings the robot back.
         ``hold_pose`` keeps the motors on (the legs keep their pose; for rendering)."""
         self._robot_collisions(False)
+        self.robot.forget_motor_settings()
         idx = self.robot.motor_indices
         if not hold_pose:  # motors off: three times cheaper steps, the legs go limp
             p.setJointMotorControlArray(self.robot.body, idx, p.VELOCITY_CONTROL,
@@ -263,6 +401,7 @@ class World:
     # --- domain questions --------------------------------------------------------------------
     def place_ball(self, x: float, y: float) -> None:
         """Put the ball at rest at (x, y) of the kick frame."""
+        self._ball_in_simulation(True)
         wx, wy, _ = self.to_world((x, y, BALL_RADIUS_M))
         p.resetBasePositionAndOrientation(self.ball, (wx, wy, BALL_RADIUS_M), (0, 0, 0, 1),
                                           physicsClientId=self.client)
@@ -275,11 +414,26 @@ class World:
         v = R @ np.array([vx, vy, 0.0])
         w = np.cross(np.array([0.0, 0.0, 1.0]), v) / BALL_RADIUS_M
         p.resetBaseVelocity(self.ball, v.tolist(), w.tolist(), physicsClientId=self.client)
+        self._ball_may_move = True
 
     def roll_to_rest(self, *, rest_speed_mps: float = 0.005, max_time_s: float = 30.0,
                      on_step=None) -> float:
-        """Step (robot frozen, long steps) until the ball rests or leaves the carpet; the time.
-        With ``on_step`` (rendering) the frozen robot keeps its pose."""
+        """Let the ball roll until it rests or leaves the carpet; the rolling time.
+
+        A ball taken out by :meth:`release_ball` (rolling freely, clear of the robot) rolls in
+        closed form (:meth:`Surface.roll`): along its direction of travel, to its rest point or to
+        where its centre crosses the carpet's edge. Otherwise the robot is frozen and the ball
+        stepped (long steps) until its speed drops below ``rest_speed_mps``. With ``on_step``
+        (rendering) the frozen robot keeps its pose and the ball is always stepped."""
+        if self.released is not None and on_step is None:
+            # the robot is frozen as for a stepped roll, so that the next restore() starts from
+            # the same simulator state whichever way the last ball rolled
+            self.freeze_robot()
+            return self._roll_closed_form(max_time_s, rest_speed_mps)
+        if not self._ball_simulated:  # released, but rendering wants the frames
+            pos, vel = self.released
+            self._ball_in_simulation(True)
+            self._set_rolling(pos, vel)
         self.freeze_robot(hold_pose=on_step is not None)
         t = 0.0
         while t < max_time_s and self.ball_on_carpet():
@@ -290,6 +444,88 @@ class World:
             if self.ball_speed() < rest_speed_mps:
                 break
         return t
+
+    def _roll_closed_form(self, max_time_s: float, rest_speed_mps: float) -> float:
+        pos, vel = self.released
+        speed = float(math.hypot(vel[0], vel[1]))
+        end = np.array(pos, float)
+        t = 0.0
+        if speed > 0.0:
+            u = np.array([vel[0], vel[1]]) / speed
+            t = min(self.surface.stop_time(speed, rest_speed_mps), max_time_s)
+            d = self.surface.roll_distance(speed, t)
+            d = min(d, self._distance_to_carpet_edge(end[:2], u))
+            end[:2] = end[:2] + d * u
+        end[2] = BALL_RADIUS_M
+        p.resetBasePositionAndOrientation(self.ball, end.tolist(), (0, 0, 0, 1),
+                                          physicsClientId=self.client)
+        return t
+
+    def _distance_to_carpet_edge(self, xy, u) -> float:
+        """How far the ball's centre travels from ``xy`` along ``u`` before it leaves the carpet."""
+        best = math.inf
+        for k, half in ((0, self.surface.carpet_length_m / 2), (1, self.surface.carpet_width_m / 2)):
+            if abs(u[k]) > 1e-12:
+                edge = half if u[k] > 0 else -half
+                best = min(best, max(0.0, (edge - xy[k]) / u[k]))
+        return best
+
+    def ball_free_of_robot(self) -> bool:
+        """The ball rolls on the carpet (on the ground, no bounce, no slip), clear of the robot's
+        reach and moving away from it: nothing but the carpet acts on it any more."""
+        (x, y, z), _ = p.getBasePositionAndOrientation(self.ball, physicsClientId=self.client)
+        (vx, vy, vz), (wx, wy, _) = p.getBaseVelocity(self.ball, physicsClientId=self.client)
+        if z > BALL_RADIUS_M + BALL_FREE_HEIGHT_M or abs(vz) > BALL_FREE_VERTICAL_MPS:
+            return False
+        # contact point velocity: v + w x (-r z) = (vx - r wy, vy + r wx)
+        if math.hypot(vx - BALL_RADIUS_M * wy, vy + BALL_RADIUS_M * wx) > BALL_FREE_SLIP_MPS:
+            return False
+        (tx, ty, _), _ = p.getBasePositionAndOrientation(self.robot.body, physicsClientId=self.client)
+        dx, dy = x - tx, y - ty
+        return math.hypot(dx, dy) > BALL_FREE_CLEARANCE_M and dx * vx + dy * vy > 0.0
+
+    def release_ball(self) -> None:
+        """Take the freely rolling ball out of the simulation (no collisions, pinned), remembering
+        its position and velocity: :meth:`roll_to_rest` finishes its roll in closed form."""
+        pos, _ = p.getBasePositionAndOrientation(self.ball, physicsClientId=self.client)
+        vel, _ = p.getBaseVelocity(self.ball, physicsClientId=self.client)
+        self._ball_in_simulation(False)
+        self.released = (np.array(pos, float), np.array(vel, float))
+        p.resetBaseVelocity(self.ball, (0, 0, 0), (0, 0, 0), physicsClientId=self.client)
+
+    def _set_rolling(self, pos, vel) -> None:
+        v = np.array([vel[0], vel[1], 0.0])
+        w = np.cross(np.array([0.0, 0.0, 1.0]), v) / BALL_RADIUS_M
+        p.resetBasePositionAndOrientation(self.ball, [pos[0], pos[1], BALL_RADIUS_M], (0, 0, 0, 1),
+                                          physicsClientId=self.client)
+        p.resetBaseVelocity(self.ball, v.tolist(), w.tolist(), physicsClientId=self.client)
+        self._ball_may_move = True
+
+    def robot_ball_links(self) -> set[int]:
+        """Links of the robot touching the ball (empty once the ball is released)."""
+        if not self._ball_simulated:
+            return set()
+        links = self.robot.links_touching(self.ball)
+        if links:
+            self._ball_may_move = True
+        return links
+
+    def statically_stable(self, *, tilt_rad: float, speed_mps: float, rate_rad_s: float,
+                          margin_m: float) -> bool:
+        """Both feet on the ground, the whole body's centre of mass at least ``margin_m`` inside
+        the support polygon (convex hull of the ground contact points), the torso within
+        ``tilt_rad`` of upright and moving slower than ``speed_mps`` / ``rate_rad_s``."""
+        rb = self.robot
+        if rb.torso_tilt_rad() > tilt_rad:
+            return False
+        (vx, vy, vz), (wx, wy, wz) = p.getBaseVelocity(rb.body, physicsClientId=self.client)
+        if vx * vx + vy * vy + vz * vz > speed_mps**2 or wx * wx + wy * wy + wz * wz > rate_rad_s**2:
+            return False
+        contacts = p.getContactPoints(rb.body, self.ground, physicsClientId=self.client)
+        if {c[3] for c in contacts} & rb.foot_links != rb.foot_links:
+            return False
+        hull = convex_hull([(c[5][0], c[5][1]) for c in contacts])
+        return inside_margin(rb.centre_of_mass_xy(), hull) >= margin_m
 
     def ball_position(self) -> np.ndarray:
         """Ball centre in the kick frame."""
@@ -308,10 +544,10 @@ class World:
         return (abs(x) <= self.surface.carpet_length_m / 2 and abs(y) <= self.surface.carpet_width_m / 2)
 
     def foot_touches_ball(self) -> bool:
-        return bool(self.robot.links_touching(self.ball) & self.robot.foot_links)
+        return bool(self.robot_ball_links() & self.robot.foot_links)
 
     def robot_touches_ball(self) -> bool:
-        return bool(self.robot.links_touching(self.ball))
+        return bool(self.robot_ball_links())
 
     def non_foot_links_on_ground(self) -> bool:
         touching = self.robot.links_touching(self.ground)

@@ -116,8 +116,10 @@ def test_fast_swing_saturates_at_the_joint_speed(planner):
     assert peak(kick_targets(0.03)) == pytest.approx(1.0)
     assert peak(kick_targets(0.45)) < 1.0
     # a 0.02 s and a 0.01 s swing reach the end of the line equally late: the Kick state lasts
-    # as long as the joints need, and the same for both
-    q2, q1 = kick_targets(0.02).targets, kick_targets(0.01).targets
+    # as long as the joints need, and the same for both (without the aim correction, which
+    # shifts each line by its own planned miss)
+    q2 = kick_targets(0.02, aim_correction=False).targets
+    q1 = kick_targets(0.01, aim_correction=False).targets
     assert len(q1) > 2 and abs(len(q2) - len(q1)) <= 3
     np.testing.assert_allclose(q2[-1], q1[-1], atol=1e-9)
     slow = kick_targets(0.45).targets

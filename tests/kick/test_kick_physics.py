@@ -62,16 +62,17 @@ def test_states_run_in_table_i_order_with_their_times(model):
     assert r.elapsed_s == pytest.approx(sum(r.state_times_s.values()))
 
 
+@pytest.mark.parametrize("distance", [0.5, 1.0, 2.0, 3.5])
 @pytest.mark.parametrize("leg", ["right", "left"])
-def test_straight_kick_leaves_within_3_degrees(model, leg):
-    # at 1 m; faster swings yaw the robot on its stance foot and leave up to ~5 deg inwards
+def test_straight_kick_leaves_within_3_degrees(model, leg, distance):
+    # fast swings included: the aim correction centres the speed-capped toe path on the ball
     # (docs/kick_engine.md, benchmarks/bench_kick.py)
-    r = _kick(model, 1.0, 0.0, leg=leg)
+    r = _kick(model, distance, 0.0, leg=leg)
     assert r.contact and not r.fell
     assert abs(math.degrees(r.heading_rad)) <= 3.0
 
 
-@pytest.mark.parametrize("distance", [1.0, 2.0])
+@pytest.mark.parametrize("distance", [1.0, 2.0, 3.5])
 @pytest.mark.parametrize("angle,leg", [(30.0, "left"), (-10.0, "left"), (-30.0, "right"), (10.0, "right")])
 def test_angled_kicks_leave_within_5_degrees_of_the_command(model, angle, leg, distance):
     r = _kick(model, distance, angle, leg=leg)

@@ -1,0 +1,215 @@
+"""The kick's shortcuts: closed-form roll after release, the shared Check Ball / Shift Weight
+snapshot, stopping once the robot stands stably; and the batched kinematics behind the planner."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from kicksim.outcome.base import KickCommand, KickContext
+from kicksim.robot import constants as C
+from kicksim.robot import kinematics as K
+from kicksim.robot.kick_engine import ARM_POSE, KickEngineConfig, KickPlanner, ball_clear_of_feet
+from kicksim.sim.surfaces import load_surface, surface_names
+
+
+# --- pure ------------------------------------------------------------------------------------
+@pytest.mark.parametrize("name", ["competition_carpet", "thick_carpet", "hard_felt"])
+def test_closed_form_roll_integrates_the_rolling_model(name):
+    s = load_surface(name)
+    for v0 in (0.2, 1.0, 2.5):
+        t_stop = s.stop_time(v0)
+        # the speed at the stop time is zero, the distance there is the rest distance
+        k = s.rolling_deceleration_mps2 / s.rolling_drag_per_s
+        assert (v0 + k) * math.exp(-s.rolling_drag_per_s * t_stop) - k == pytest.approx(0.0, abs=1e-12)
+        assert s.roll_distance(v0, t_stop) == pytest.approx(s.rest_distance(v0), rel=1e-12)
+        assert s.roll_distance(v0, 10 * t_stop) == pytest.approx(s.rest_distance(v0), rel=1e-12)
+        # against a fine explicit integration of dv/dt = -(a0 + c v)
+        dt, v, x, t = 1e-4, v0, 0.0, 0.0
+        while t < 0.5 * t_stop:
+            v -= dt * s.deceleration(v)
+            x += dt * v
+            t += dt
+        assert s.roll_distance(v0, t) == pytest.approx(x, rel=1e-3)
+
+
+@settings(max_examples=50, deadline=None)
+@given(v0=st.floats(0.01, 5.0), rest=st.floats(0.0, 0.009))
+def test_stop_time_shrinks_with_the_rest_speed_and_distance_grows_with_time(v0, rest):
+    s = load_surface("competition_carpet")
+    assert s.stop_time(v0, rest) <= s.stop_time(v0) + 1e-12
+    t = s.stop_time(v0)
+    assert s.roll_distance(v0, 0.3 * t) < s.roll_distance(v0, 0.6 * t) <= s.rest_distance(v0) + 1e-12
+
+
+def test_batched_centre_of_mass_equals_the_whole_body_one():
+    rng = np.random.default_rng(3)
+    for variant in C.VARIANTS:
+        ql, qr = rng.uniform(-0.4, 0.4, (6, 6)), rng.uniform(-0.4, 0.4, (6, 6))
+        batch = K.legs_centre_of_mass(ql, qr, ARM_POSE, variant)
+        for i in range(6):
+            angles = dict(ARM_POSE)
+            angles.update(zip(C.LEG_JOINTS["left"], ql[i], strict=True))
+            angles.update(zip(C.LEG_JOINTS["right"], qr[i], strict=True))
+            np.testing.assert_allclose(batch[i], K.centre_of_mass(angles, variant), atol=1e-12)
+
+
+def test_torso_placement_puts_the_centre_of_mass_over_its_target():
+    pl = KickPlanner()
+    left = np.array([[0.0, 0.05, 0.0], [0.06, 0.13, 0.025], [-0.03, 0.1, 0.02]])
+    right = np.tile([0.0, -0.05, 0.0], (3, 1))
+    target = (0.015, -0.045)
+    torsos = pl.torsos_for_com(left, right, target, 0.30)
+    ql, qr = pl.solve(torsos, left, right, strict=False)
+    com = torsos + K.legs_centre_of_mass(ql, qr, ARM_POSE, pl.variant)
+    np.testing.assert_allclose(com[:, :2], np.broadcast_to(target, (3, 2)), atol=2e-4)
+
+
+def test_reach_bound_stops_where_the_leg_stops_reaching():
+    pl = KickPlanner()
+    stance = np.array([0.0, -0.05, 0.0])
+    home = np.array([0.0, 0.05, 0.025])
+    far = np.array([0.30, 0.05, 0.025])  # 30 cm ahead: beyond the leg
+    com = (0.015, -0.045)
+    got = pl._reach("left", stance, home, far, com, 0.30)
+    assert home[0] < got[0] < far[0]
+    assert pl.reachable("left", stance, got, com, 0.30)
+    step = (far - home) / 2**7
+    assert not pl.reachable("left", stance, got + step, com, 0.30)
+
+
+def test_ball_clear_of_feet():
+    cfg = KickEngineConfig()
+    assert ball_clear_of_feet((0.15, -0.05), cfg)
+    assert not ball_clear_of_feet((0.12, -0.05), cfg)  # touching the toe
+    assert not ball_clear_of_feet((0.0, 0.0), cfg)  # between the feet: touches both
+    assert ball_clear_of_feet((1.0, 0.0), cfg)
+
+
+# --- physics -----------------------------------------------------------------------------------
+@pytest.mark.sim
+@pytest.mark.parametrize("name", ["competition_carpet", "thick_carpet", "hard_felt"])
+def test_closed_form_roll_matches_the_stepped_roll(name):
+    """The released ball's closed-form rest point equals stepping the same ball to rest: within
+    0.6 % on the competition carpet and hard felt, 1.5 % on the thick carpet, where the 60 Hz
+    steps fall 1.0-1.4 % short of the rolling model (the closed form is its exact solution)."""
+    from kicksim.outcome.physics import shared_world
+
+    w = shared_world(name, "v33", KickEngineConfig())
+    for v, angle in ((0.4, 0.0), (1.2, 0.3), (1.9, -0.5)):
+        vx, vy = v * math.cos(angle), v * math.sin(angle)
+        ends = []
+        for closed in (False, True):
+            w.restore()
+            w.roll_ball(0.3, 0.0, vx, vy)
+            if closed:
+                w.release_ball()
+            w.roll_to_rest()
+            ends.append(w.ball_position()[:2] - [0.3, 0.0])
+        stepped, closed = ends
+        tol = 0.015 if name == "thick_carpet" else 0.006
+        assert np.linalg.norm(closed) == pytest.approx(np.linalg.norm(stepped), rel=tol)
+        if w.surface.rest_distance(v) < 4.5:  # else it stops at the carpet's edge
+            assert np.linalg.norm(closed) == pytest.approx(w.surface.rest_distance(v), rel=1e-3)
+        assert math.atan2(closed[1], closed[0]) == pytest.approx(math.atan2(stepped[1], stepped[0]), abs=0.005)
+    assert name in surface_names()
+
+
+@pytest.mark.sim
+def test_closed_form_roll_stops_at_the_carpet_edge():
+    from kicksim.outcome.physics import shared_world
+
+    w = shared_world("hard_felt", "v33", KickEngineConfig())
+    w.restore()
+    w.roll_ball(0.3, 0.0, 3.0, 0.0)  # would roll 15 m
+    w.release_ball()
+    w.roll_to_rest()
+    edge = w.surface.carpet_length_m / 2 - w.surface.kick_start_x_m  # kick frame x of the edge
+    assert w.ball_position()[0] == pytest.approx(edge, abs=1e-3)  # the feet stand at about -1.6 m
+
+
+@pytest.fixture(scope="module")
+def fast_and_full():
+    from kicksim.outcome.physics import PhysicsKickModel
+
+    full = dict(reuse_prefix=False, release_ball=False, stop_when_stable=False)
+    return PhysicsKickModel(), PhysicsKickModel(engine=full)
+
+
+@pytest.mark.sim
+def test_kick_releases_the_ball_and_stops_once_stable(fast_and_full):
+    fast, _ = fast_and_full
+    r = fast.sample(KickCommand(2.0, 0.0, leg="right"), KickContext(), np.random.default_rng(1))
+    ex = fast.last_execution
+    assert r.contact and not r.fell
+    assert ex.released_at_s is not None and ex.stable_at_s is not None
+    assert ex.simulated_s == pytest.approx(ex.stable_at_s)
+    # the states not simulated still count: the robot would execute them
+    assert r.elapsed_s == pytest.approx(sum(r.state_times_s.values()))
+    assert ex.simulated_s < r.elapsed_s
+
+
+@pytest.mark.sim
+@pytest.mark.parametrize("distance,angle,leg", [(0.5, 0.0, "left"), (2.0, -20.0, "right"),
+                                                (3.5, 30.0, "left"), (1.0, 10.0, "right")])
+def test_no_fall_after_the_robot_stood_stably(fast_and_full, distance, angle, leg):
+    """Simulating the whole plan: once the stability test passes, the robot never falls."""
+    _, full = fast_and_full
+    r = full.sample(KickCommand(distance, math.radians(angle), leg=leg), KickContext(),
+                    np.random.default_rng(2))
+    ex = full.last_execution
+    assert ex.released_at_s is None and ex.stable_at_s is not None
+    assert not r.fell or ex.fell_at_s < ex.stable_at_s
+
+
+@pytest.mark.sim
+@pytest.mark.parametrize("distance,angle,leg", [(0.5, 0.0, "right"), (2.0, 20.0, "left"),
+                                                (3.5, -10.0, "left")])
+def test_shortcuts_keep_the_kick_outcome(fast_and_full, distance, angle, leg):
+    """Same kick with and without the shortcuts. The simulated kick is sensitive to tiny
+    differences of its start (the snapshot starts Align from a restored state), so outcomes
+    agree to the kick's own scatter, not bit for bit."""
+    fast, full = fast_and_full
+    cmd = KickCommand(distance, math.radians(angle), leg=leg)
+    a = fast.sample(cmd, KickContext(), np.random.default_rng(3))
+    b = full.sample(cmd, KickContext(), np.random.default_rng(3))
+    assert a.contact and b.contact and not a.fell and not b.fell
+    assert a.distance_m == pytest.approx(b.distance_m, rel=0.25)
+    assert math.degrees(a.heading_rad) == pytest.approx(math.degrees(b.heading_rad), abs=3.0)
+
+
+@pytest.mark.sim
+def test_snapshot_replay_does_not_depend_on_the_kicks_before(fast_and_full):
+    fast, _ = fast_and_full
+    cmd = KickCommand(1.5, math.radians(-15), leg="right")
+    first = fast.sample(cmd, KickContext(), np.random.default_rng(4))
+    fast.sample(KickCommand(3.0, math.radians(25), leg="left"), KickContext(), np.random.default_rng(4))
+    fast.sample(KickCommand(0.6, 0.0, leg="right"), KickContext(), np.random.default_rng(4))
+    again = fast.sample(cmd, KickContext(), np.random.default_rng(4))
+    assert (first.rest_dx_m, first.rest_dy_m) == (again.rest_dx_m, again.rest_dy_m)
+
+
+# --- aim correction (pure) ---------------------------------------------------------------------
+@pytest.mark.parametrize("leg,heading_deg", [("right", 0.0), ("left", 0.0), ("left", -10.0)])
+def test_aim_correction_centres_the_planned_toe_on_the_ball(leg, heading_deg):
+    """A saturated swing's capped path meets the ball off the line; the corrected plan's path
+    meets it centred (to a fraction of the uncorrected miss); slow swings move at most 1 mm."""
+    from kicksim.robot.kick_engine import default_ball_position
+
+    h = math.radians(heading_deg)
+    cfg = KickEngineConfig()
+    ball = default_ball_position(cfg, leg, h)
+    raw = KickPlanner(cfg.with_options(aim_correction=False)).plan(ball, h, leg, 0.07)
+    fixed = KickPlanner(cfg).plan(ball, h, leg, 0.07)
+    pl = KickPlanner(cfg)
+    miss_raw, miss_fixed = pl.contact_offset(raw, ball), pl.contact_offset(fixed, ball)
+    assert abs(miss_raw) > 1e-3  # about 2-4 mm at the joints' speed limit
+    assert abs(miss_fixed) < 0.3 * abs(miss_raw)
+    assert fixed.aim_offset_m == pytest.approx(-miss_raw)
+    np.testing.assert_array_equal(fixed.ball_estimate, ball)
+    slow = KickPlanner(cfg).plan(ball, h, leg, 0.45)
+    assert abs(slow.aim_offset_m) < 1e-3
+    if heading_deg == 0.0:
+        assert slow.aim_offset_m == 0.0  # the straight slow swing is on its line
