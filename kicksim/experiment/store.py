@@ -182,17 +182,27 @@ class RunStore:
         return read_trials(self.root)
 
 
-def read_trials(run_dir: str | Path) -> pd.DataFrame:
-    """All trial rows of a run, sorted by condition and trial: the run's trials table."""
+def read_trials(run_dir: str | Path, columns: list[str] | None = None) -> pd.DataFrame:
+    """All trial rows of a run, sorted by condition and trial: the run's trials table.
+
+    ``columns`` reads only those (where a part has them): summaries of millions of trials read
+    just their metric columns.
+    """
+    import pyarrow.parquet as pq
+
     tdir = Path(run_dir) / TRIALS_DIR
     parts = sorted(tdir.glob("part-*.parquet")) if tdir.is_dir() else []
     if not parts:
         return pd.DataFrame(columns=list(ENGINE_COLUMNS))
-    frames = [pd.read_parquet(p, engine="pyarrow") for p in parts]
-    frames = [f for f in frames if len(f)]
-    if not frames:
-        return pd.read_parquet(parts[0], engine="pyarrow")
-    df = pd.concat(frames, ignore_index=True, sort=False)
+    frames = []
+    for p in parts:
+        cols = None if columns is None else [c for c in columns if c in pq.read_schema(p).names]
+        frames.append(pd.read_parquet(p, engine="pyarrow", columns=cols))
+    nonempty = [f for f in frames if len(f)]
+    if not nonempty:
+        return frames[0]
+    df = pd.concat(nonempty, ignore_index=True, sort=False)
+    del frames, nonempty
     df = df.sort_values(["condition_id", "trial"], kind="stable").reset_index(drop=True)
     return normalise_dtypes(df)
 

@@ -9,6 +9,7 @@ its 95% interval over the trials both completed, and for binary outcomes the exa
 from __future__ import annotations
 
 import itertools
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +18,15 @@ import pandas as pd
 from kicksim.core.stats import mcnemar_exact, mean_interval, wilson_interval
 from kicksim.experiment.registry import get_kind
 from kicksim.experiment.schema import Metric
-from kicksim.experiment.store import ENGINE_COLUMNS, PAIRED, SUMMARY, RunStore, atomic_write_frame
+from kicksim.experiment.store import (
+    ENGINE_COLUMNS,
+    PAIRED,
+    SUMMARY,
+    TRIALS_DIR,
+    RunStore,
+    atomic_write_frame,
+    read_trials,
+)
 
 
 def infer_metrics(df: pd.DataFrame, skip: set[str]) -> dict[str, Metric]:
@@ -37,18 +46,66 @@ def _label(values: dict) -> str:
     return ", ".join(f"{k}={v}" for k, v in values.items()) or "(single condition)"
 
 
-def summarize_frame(df: pd.DataFrame, conditions: list[dict], metrics: dict[str, Metric]) -> pd.DataFrame:
+@dataclass
+class ConditionData:
+    """One condition's trials, sorted by trial: failure flags and each metric as float (NaN = none)."""
+
+    trial: np.ndarray
+    failed: np.ndarray
+    values: dict[str, np.ndarray]
+
+    def ok(self, metric: str) -> np.ndarray:
+        """The metric's finite values over the trials that did not fail."""
+        v = self.values[metric][~self.failed]
+        return v[np.isfinite(v)]
+
+
+def _sorted_cat(chunks: list[np.ndarray], order: np.ndarray, dtype) -> np.ndarray:
+    return np.concatenate(chunks)[order] if chunks else np.zeros(0, dtype)
+
+
+def collect(run_dir: Path, conditions: list[dict], metrics: dict[str, Metric]) -> dict[int, ConditionData]:
+    """Read the metric columns part by part into per-condition arrays (no full table in memory).
+
+    Columns go from Arrow straight to float64 numpy arrays (booleans as 1/0, missing as NaN).
+    """
+    import pyarrow as pa
+    import pyarrow.compute as pc
+    import pyarrow.parquet as pq
+
+    acc: dict[int, dict[str, list]] = {c["id"]: {"trial": [], "failed": [], **{m: [] for m in metrics}}
+                                       for c in conditions}
+    for part in sorted((Path(run_dir) / TRIALS_DIR).glob("part-*.parquet")):
+        names = set(pq.read_schema(part).names)
+        table = pq.read_table(part, columns=[c for c in ("condition_id", "trial", "failed", *metrics) if c in names])
+        cids = np.unique(table.column("condition_id").to_numpy())
+        for c in cids:  # a part holds one chunk, of one condition
+            sub = table if len(cids) == 1 else table.filter(pc.equal(table.column("condition_id"), c))
+            a = acc[int(c)]
+            a["trial"].append(sub.column("trial").to_numpy().astype(np.int64))
+            a["failed"].append(sub.column("failed").to_numpy(zero_copy_only=False).astype(bool))
+            for m in metrics:
+                a[m].append(pc.cast(sub.column(m), pa.float64()).to_numpy(zero_copy_only=False)
+                            if m in names else np.full(sub.num_rows, np.nan))
+    out = {}
+    for cid, a in acc.items():
+        trial = np.concatenate(a.pop("trial")) if a["trial"] else np.zeros(0, np.int64)
+        order = np.argsort(trial, kind="stable")
+        out[cid] = ConditionData(trial[order], _sorted_cat(a.pop("failed"), order, bool),
+                                 {m: _sorted_cat(a.pop(m), order, float) for m in metrics})
+    return out
+
+
+def summarize_conditions(data: dict[int, ConditionData], conditions: list[dict],
+                         metrics: dict[str, Metric]) -> pd.DataFrame:
     rows = []
     sweep_keys = list(conditions[0]["values"]) if conditions else []
     for cond in conditions:
-        sub = df[df["condition_id"] == cond["id"]]
-        ok = sub[~sub["failed"].astype(bool)]
-        base = {"condition_id": cond["id"], **cond["values"], "trials": len(sub), "failed": int(sub["failed"].sum())}
+        d = data[cond["id"]]
+        base = {"condition_id": cond["id"], **cond["values"], "trials": int(d.trial.size),
+                "failed": int(d.failed.sum())}
         for name, m in metrics.items():
-            if name not in ok.columns:
-                continue
-            vals = pd.to_numeric(ok[name], errors="coerce").astype(float).to_numpy()
-            vals = vals[np.isfinite(vals)]
+            vals = d.ok(name)
             if m.kind == "rate":
                 est = wilson_interval(int(vals.sum()), int(vals.size))
                 how = "rate (Wilson 95%)"
@@ -61,7 +118,8 @@ def summarize_frame(df: pd.DataFrame, conditions: list[dict], metrics: dict[str,
     return pd.DataFrame(rows, columns=cols)
 
 
-def paired_frame(df: pd.DataFrame, conditions: list[dict], metrics: dict[str, Metric], paired_axes: list[str]) -> pd.DataFrame:
+def paired_differences(data: dict[int, ConditionData], conditions: list[dict], metrics: dict[str, Metric],
+                       paired_axes: list[str]) -> pd.DataFrame:
     if not paired_axes:
         return pd.DataFrame()
     groups: dict[str, list[dict]] = {}
@@ -70,15 +128,12 @@ def paired_frame(df: pd.DataFrame, conditions: list[dict], metrics: dict[str, Me
     rows = []
     for members in groups.values():
         for a, b in itertools.combinations(members, 2):
-            da = df[(df["condition_id"] == a["id"]) & ~df["failed"].astype(bool)].set_index("trial")
-            db = df[(df["condition_id"] == b["id"]) & ~df["failed"].astype(bool)].set_index("trial")
-            common = da.index.intersection(db.index)
+            da, db = data[a["id"]], data[b["id"]]
+            _, ia, ib = np.intersect1d(da.trial[~da.failed], db.trial[~db.failed], return_indices=True)
             shared = {k: v for k, v in a["values"].items() if k not in paired_axes}
             for name, m in metrics.items():
-                if name not in da.columns or name not in db.columns:
-                    continue
-                xa = pd.to_numeric(da.loc[common, name], errors="coerce").astype(float).to_numpy()
-                xb = pd.to_numeric(db.loc[common, name], errors="coerce").astype(float).to_numpy()
+                xa = da.values[name][~da.failed][ia]
+                xb = db.values[name][~db.failed][ib]
                 fin = np.isfinite(xa) & np.isfinite(xb)
                 xa, xb = xa[fin], xb[fin]
                 est = mean_interval(xb - xa)
@@ -106,16 +161,17 @@ def summarize_run(run_dir: str | Path, write: bool = True) -> tuple[pd.DataFrame
     """Compute (summary, paired) for a run and, with ``write``, store summary.csv and paired.csv."""
     store = RunStore.open(Path(run_dir))
     manifest = store.read_manifest()
-    df = store.read_trials()
     try:
-        kind_metrics = get_kind(manifest["kind"]).metrics
+        metrics = dict(get_kind(manifest["kind"]).metrics)
     except Exception:
-        kind_metrics = {}
-    sweep_keys = {k for c in manifest["conditions"] for k in c["values"]}
-    metrics = dict(kind_metrics) or infer_metrics(df, sweep_keys)
-    summary = summarize_frame(df, manifest["conditions"], metrics)
-    paired_axes = manifest["config"]["experiment"]["paired_axes"] if manifest["config"]["experiment"]["paired"] else []
-    paired = paired_frame(df, manifest["conditions"], metrics, paired_axes)
+        metrics = {}
+    if not metrics:  # a kind that declares none: every bool and number column
+        sweep_keys = {k for c in manifest["conditions"] for k in c["values"]}
+        metrics = infer_metrics(read_trials(store.root), sweep_keys)
+    data = collect(store.root, manifest["conditions"], metrics)
+    summary = summarize_conditions(data, manifest["conditions"], metrics)
+    exp = manifest["config"]["experiment"]
+    paired = paired_differences(data, manifest["conditions"], metrics, exp["paired_axes"] if exp["paired"] else [])
     if write:
         atomic_write_frame(store.root / SUMMARY, summary, fmt="csv")
         if len(paired):
