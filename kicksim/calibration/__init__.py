@@ -1,0 +1,12 @@
+"""Calibration of the kick law ``t = a ln(d) + b`` (d in mm, t in s) and its verification.
+
+- :mod:`kicksim.calibration.fit`: the least-squares fit with standard errors and t intervals.
+- :mod:`kicksim.calibration.csvdata`: measured (time, distance) pairs from a CSV, row-checked.
+- :mod:`kicksim.calibration.store`: ``configs/calibration/<surface>.toml``, written atomically.
+- :mod:`kicksim.calibration.sweep`: the physics sweep over interpolation times.
+- :mod:`kicksim.calibration.verify`: commanded against achieved distance, refit vs paper constants.
+- :mod:`kicksim.calibration.plot`: points, fit, interval band and the paper's law.
+
+This package imports no pybullet; the physics is imported only by the sweep and verify functions
+that run it.
+"""

@@ -1,0 +1,112 @@
+"""Measured calibration pairs from a CSV file, checked row by row.
+
+Columns ``interpolation_time_s`` and ``distance_m`` (any order; other columns are ignored; several
+rows per time allowed). A row is invalid when a value is missing, not a finite number, the distance
+is zero or negative, or the time is outside [0.05, 0.5] s (the range the paper found usable).
+Invalid rows raise :class:`~kicksim.errors.DataError` naming the file, the line and the reason, or,
+with ``drop_invalid=True``, are dropped and reported in :attr:`MeasuredPairs.dropped`.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from kicksim.errors import DataError
+from kicksim.outcome.base import INTERPOLATION_TIME_MAX_S, INTERPOLATION_TIME_MIN_S
+
+TIME_COLUMN = "interpolation_time_s"
+DISTANCE_COLUMN = "distance_m"
+REQUIRED_COLUMNS = (TIME_COLUMN, DISTANCE_COLUMN)
+
+
+@dataclass(frozen=True)
+class DroppedRow:
+    line: int
+    reason: str
+
+
+@dataclass
+class MeasuredPairs:
+    """Valid pairs in file order, and the rows left out (only with ``drop_invalid``)."""
+
+    source: str
+    interpolation_time_s: list[float] = field(default_factory=list)
+    distance_m: list[float] = field(default_factory=list)
+    lines: list[int] = field(default_factory=list)
+    dropped: list[DroppedRow] = field(default_factory=list)
+
+    def __len__(self) -> int:
+        return len(self.distance_m)
+
+
+def _number(text: str | None, column: str) -> tuple[float | None, str | None]:
+    if text is None or text.strip() == "":
+        return None, f"missing value in column '{column}'"
+    try:
+        v = float(text)
+    except ValueError:
+        return None, f"column '{column}' is not a number: {text.strip()!r}"
+    if not math.isfinite(v):
+        return None, f"column '{column}' is not a finite number: {text.strip()!r}"
+    return v, None
+
+
+def check_row(row: dict[str, str | None]) -> tuple[float, float] | str:
+    """(time, distance) of a valid row, or the reason it is invalid."""
+    t, err = _number(row.get(TIME_COLUMN), TIME_COLUMN)
+    if err:
+        return err
+    d, err = _number(row.get(DISTANCE_COLUMN), DISTANCE_COLUMN)
+    if err:
+        return err
+    if d <= 0:
+        return f"distance_m must be positive, got {d:g}"
+    if not INTERPOLATION_TIME_MIN_S <= t <= INTERPOLATION_TIME_MAX_S:
+        return (
+            f"interpolation_time_s must be in [{INTERPOLATION_TIME_MIN_S:g}, "
+            f"{INTERPOLATION_TIME_MAX_S:g}] s, got {t:g}"
+        )
+    return t, d
+
+
+def read_pairs(path: str | Path, *, drop_invalid: bool = False) -> MeasuredPairs:
+    """Read and check measured (interpolation time, distance) pairs.
+
+    Line numbers count from 1 at the header. A missing required column in the header is always an
+    error (there is no row to drop).
+    """
+    path = Path(path)
+    src = str(path)
+    if not path.is_file():
+        raise DataError(f"{src}: no such file")
+    out = MeasuredPairs(source=src)
+    with path.open(newline="", encoding="utf-8-sig") as f:
+        reader = csv.DictReader(f, skipinitialspace=True)
+        header = [h.strip() for h in (reader.fieldnames or [])]
+        if not header:
+            raise DataError(f"{src}: empty file; expected a header with columns "
+                            f"{', '.join(REQUIRED_COLUMNS)}")
+        reader.fieldnames = header
+        missing = [c for c in REQUIRED_COLUMNS if c not in header]
+        if missing:
+            raise DataError(
+                f"{src}: line 1: missing column(s) {', '.join(missing)}; the header has "
+                f"{', '.join(header)} (expected {', '.join(REQUIRED_COLUMNS)})"
+            )
+        for row in reader:
+            line = reader.line_num
+            if all((v is None or str(v).strip() == "") for k, v in row.items() if k is not None):
+                continue  # blank line
+            checked = check_row(row)
+            if isinstance(checked, str):
+                if not drop_invalid:
+                    raise DataError(f"{src}: line {line}: {checked} (use --drop-invalid to skip bad rows)")
+                out.dropped.append(DroppedRow(line, checked))
+                continue
+            out.interpolation_time_s.append(checked[0])
+            out.distance_m.append(checked[1])
+            out.lines.append(line)
+    return out

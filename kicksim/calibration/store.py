@@ -1,0 +1,139 @@
+"""The calibration files ``configs/calibration/<surface>.toml``.
+
+Layout (the kick engine reads ``[calibration]`` ``a`` and ``b``; the rest is for people)::
+
+    [calibration]            a, b, law, time_unit = "s", distance_unit = "mm", log = "natural"
+    [fit]                    se_a, se_b, ci_a, ci_b, confidence, r2, n, residual_sd_s,
+                             residual_sd_ln_d, method, n_excluded
+    [provenance]             surface, source, date (UTC, ISO 8601), kicksim_version, details...
+
+Written to a temporary file in the same folder, then renamed over the target, so a reader never
+sees a half-written file and an error leaves the old calibration in place.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import os
+import tempfile
+import tomllib
+from pathlib import Path
+
+from kicksim import __version__
+from kicksim.calibration.fit import CalibrationFit
+from kicksim.errors import ConfigError
+from kicksim.paths import config_dir
+
+LAW = "t = a * ln(d) + b"
+
+
+def calibration_path(surface: str) -> Path:
+    return config_dir() / "calibration" / f"{surface}.toml"
+
+
+def calibration_document(
+    surface: str, fit: CalibrationFit, *, source: str, n_excluded: int = 0,
+    details: dict | None = None, date: str | None = None,
+) -> dict:
+    """The TOML document (as a dict) for a fit."""
+    prov = {
+        "surface": surface,
+        "source": source,
+        "date": date or _dt.datetime.now(_dt.UTC).replace(microsecond=0).isoformat(),
+        "kicksim_version": __version__,
+    }
+    prov.update(details or {})
+    return {
+        "calibration": {
+            "a": float(fit.a),
+            "b": float(fit.b),
+            "law": LAW,
+            "time_unit": "s",
+            "distance_unit": "mm",
+            "log": "natural",
+        },
+        "fit": {
+            "se_a": fit.se_a,
+            "se_b": fit.se_b,
+            "ci_a": list(fit.ci_a),
+            "ci_b": list(fit.ci_b),
+            "confidence": fit.confidence,
+            "r2": fit.r2,
+            "n": fit.n,
+            "residual_sd_s": fit.residual_sd_s,
+            "residual_sd_ln_d": fit.residual_sd_ln_d,
+            "method": "OLS of ln(d_mm) on t, inverted (a = 1/slope, b = -intercept/slope)",
+            "n_excluded": int(n_excluded),
+        },
+        "provenance": prov,
+    }
+
+
+def write_toml_atomic(path: Path, doc: dict, header: str = "") -> Path:
+    import tomli_w
+
+    return write_text_atomic(path, header + tomli_w.dumps(doc))
+
+
+def write_text_atomic(path: Path, text: str) -> Path:
+    """Write ``text`` to a temporary file next to ``path``, then rename it over ``path``."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(text)
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; give the file the usual mode
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def write_calibration(
+    surface: str, fit: CalibrationFit, *, source: str, n_excluded: int = 0,
+    details: dict | None = None, path: Path | None = None,
+) -> Path:
+    """Write the calibration of ``surface`` (default ``configs/calibration/<surface>.toml``)."""
+    doc = calibration_document(surface, fit, source=source, n_excluded=n_excluded, details=details)
+    header = (
+        f"# Kick law calibration for surface '{surface}': {LAW}, t in s, d in mm, natural log.\n"
+        "# Written by `kicksim calibrate`; the kick engine reads [calibration] a and b.\n\n"
+    )
+    return write_toml_atomic(path or calibration_path(surface), doc, header)
+
+
+def read_calibration(surface: str, *, path: Path | None = None) -> dict | None:
+    """The stored document for ``surface``, or None when there is no calibration file."""
+    p = path or calibration_path(surface)
+    if not p.is_file():
+        return None
+    try:
+        with p.open("rb") as f:
+            doc = tomllib.load(f)
+    except tomllib.TOMLDecodeError as e:
+        raise ConfigError(f"not valid TOML: {e}", source=str(p)) from None
+    cal = doc.get("calibration")
+    if not isinstance(cal, dict):
+        raise ConfigError("missing table [calibration]", source=str(p))
+    for k in ("a", "b"):
+        v = cal.get(k)
+        if isinstance(v, bool) or not isinstance(v, int | float):
+            raise ConfigError(f"expected a number, got {v!r}", source=str(p), key=f"calibration.{k}")
+    if float(cal["a"]) >= 0:
+        raise ConfigError(
+            "expected a negative slope (longer interpolation time, shorter kick)",
+            source=str(p), key="calibration.a",
+        )
+    return doc
+
+
+def stored_constants(surface: str) -> tuple[float, float] | None:
+    doc = read_calibration(surface)
+    if doc is None:
+        return None
+    return float(doc["calibration"]["a"]), float(doc["calibration"]["b"])

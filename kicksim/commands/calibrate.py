@@ -1,0 +1,350 @@
+"""``kicksim calibrate``: refit the kick law t = a ln(d) + b for a surface, or verify it."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+
+NAME = "calibrate"
+HELP = "refit the kick law t = a ln(d) + b (physics sweep or measured CSV) or verify it"
+DESCRIPTION = """\
+Refit the kick law t = a*ln(d) + b (t in s, d in mm, natural log; paper Section II).
+
+  kicksim calibrate --surface thick_carpet          physics sweep over interpolation times,
+                                                    writes configs/calibration/thick_carpet.toml
+  kicksim calibrate --from-csv kicks.csv [--surface NAME] [--drop-invalid] [--json]
+                                                    fit measured pairs (columns
+                                                    interpolation_time_s, distance_m)
+  kicksim calibrate --from-run results/calibration/RUN_ID
+                                                    fit the kicks of `kicksim run
+                                                    experiments/calibration.toml`
+  kicksim calibrate --verify --surface thick_carpet command 0.5-3.5 m with the refit and with the
+                                                    paper's constants; report achieved vs commanded
+"""
+
+
+def _float_list(text: str) -> list[float]:
+    try:
+        vals = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
+    if not vals:
+        raise argparse.ArgumentTypeError("expected at least one number")
+    return vals
+
+
+def add_arguments(p: argparse.ArgumentParser) -> None:
+    p.formatter_class = argparse.RawDescriptionHelpFormatter
+    src = p.add_mutually_exclusive_group()
+    src.add_argument("--from-csv", metavar="FILE", help="fit measured pairs from this CSV instead of physics")
+    src.add_argument("--from-run", metavar="RUN_DIR",
+                     help="fit the kicks of a stored `kicksim run` of experiments/calibration.toml")
+    src.add_argument("--verify", action="store_true",
+                     help="command distances with the surface's calibration and the paper's; compare")
+    p.add_argument("--surface", metavar="NAME",
+                   help="surface preset (configs/surfaces); required except with --from-csv")
+    p.add_argument("--config", metavar="FILE", default=None,
+                   help="experiment file of kind 'calibration' (default: experiments/calibration.toml)")
+    p.add_argument("--times-s", type=_float_list, metavar="T1,T2,...",
+                   help="interpolation times to sweep, in [0.05, 0.5] s (default: the config's grid)")
+    p.add_argument("--repeats", type=int, metavar="N",
+                   help="kicks per interpolation time / commanded distance (default 3)")
+    p.add_argument("--distances-m", type=_float_list, metavar="D1,D2,...",
+                   help="--verify: commanded distances (default 0.5,1.0,...,3.5)")
+    p.add_argument("--perception-noise-m", type=float, default=None, metavar="M",
+                   help="Check Ball noise of the kicks (sweep default: the config's, 0.01 m; "
+                        "--verify default: 0, so the check measures the calibration, not the spread)")
+    p.add_argument("--seed", type=int, default=None, help="root seed (default: the config's)")
+    p.add_argument("--jobs", type=int, default=1, help="worker processes for the physics (default 1)")
+    p.add_argument("--drop-invalid", action="store_true",
+                   help="--from-csv: drop invalid rows (and count them) instead of stopping")
+    p.add_argument("--confidence", type=float, default=0.95, help="interval level (default 0.95)")
+    p.add_argument("--out", metavar="FILE", help="calibration file to write "
+                   "(default configs/calibration/<surface>.toml)")
+    p.add_argument("--no-write", action="store_true", help="fit and report, but write no calibration file")
+    p.add_argument("--plot", metavar="FILE", help="plot file (default results/calibration/<surface>_fit.png)")
+    p.add_argument("--json", action="store_true", help="print the result as JSON on stdout")
+
+
+def _err(msg: str) -> None:
+    print(msg, file=sys.stderr)
+
+
+def _fit_json(fit, **extra) -> dict:
+    s = fit.summary()
+    out = {k: s[k] for k in ("a", "b", "se_a", "se_b", "ci_a", "ci_b", "r2", "n", "confidence",
+                             "residual_sd_s")}
+    out.update(extra)
+    return out
+
+
+def _print_fit(fit, label: str) -> None:
+    c = int(round(fit.confidence * 100))
+    print(f"{label}: t = a ln(d) + b   (t in s, d in mm, natural log)")
+    print(f"  a = {fit.a:.4f} ± {fit.se_a:.4f} (SE)   {c}% interval [{fit.ci_a[0]:.4f}, {fit.ci_a[1]:.4f}]")
+    print(f"  b = {fit.b:.4f} ± {fit.se_b:.4f} (SE)   {c}% interval [{fit.ci_b[0]:.4f}, {fit.ci_b[1]:.4f}]")
+    print(f"  R² = {fit.r2:.4f}   n = {fit.n}   residual sd = {fit.residual_sd_s:.4f} s")
+    ts = [0.05, 0.1, 0.2, 0.3, 0.4, 0.5]
+    print("  inverse, distance for a time: " + ", ".join(
+        f"{t:.2f} s -> {float(fit.distance_for(t)):.2f} m" for t in ts))
+
+
+def _check_surface(name: str | None, flag: str) -> str:
+    from kicksim.errors import UserError
+    from kicksim.paths import load_preset
+
+    if not name:
+        raise UserError(f"{flag} needs --surface NAME")
+    load_preset("surfaces", name)  # a ConfigError listing the known surfaces if absent
+    return name
+
+
+def _from_csv(args) -> int:
+    from kicksim.calibration.csvdata import read_pairs
+    from kicksim.calibration.fit import MIN_POINTS, fit_kick_law
+    from kicksim.calibration.store import write_calibration
+    from kicksim.errors import DataError
+
+    pairs = read_pairs(args.from_csv, drop_invalid=args.drop_invalid)
+    for d in pairs.dropped:
+        _err(f"dropped {args.from_csv}: line {d.line}: {d.reason}")
+    if pairs.dropped:
+        _err(f"dropped {len(pairs.dropped)} invalid row(s)")
+    if len(pairs) < MIN_POINTS:
+        raise DataError(f"{args.from_csv}: {len(pairs)} valid row(s); a fit needs at least {MIN_POINTS}")
+    try:
+        fit = fit_kick_law(pairs.interpolation_time_s, pairs.distance_m, confidence=args.confidence)
+    except ValueError as e:
+        raise DataError(f"{args.from_csv}: {e}") from None
+    written = None
+    if args.surface and not args.no_write:
+        _check_surface(args.surface, "--from-csv")
+        written = write_calibration(args.surface, fit, source=f"csv:{args.from_csv}",
+                                    details={"n_dropped": len(pairs.dropped)},
+                                    path=_path(args.out))
+    plot = None
+    if args.plot or args.surface:
+        from kicksim.calibration.plot import plot_calibration
+
+        plot = plot_calibration(fit, pairs.interpolation_time_s, pairs.distance_m,
+                                args.plot or f"results/calibration/{args.surface}_fit.png",
+                                title=f"Kick law from {args.from_csv}")
+    if args.json:
+        print(json.dumps(_fit_json(fit, n_dropped=len(pairs.dropped), source=args.from_csv,
+                                   written=str(written) if written else None), indent=2))
+    else:
+        _print_fit(fit, f"fit of {args.from_csv}")
+        if pairs.dropped:
+            print(f"  {len(pairs.dropped)} invalid row(s) dropped")
+    if written:
+        _err(f"wrote {written}")
+    if plot:
+        _err(f"wrote {plot}")
+    return 0
+
+
+def _path(p):
+    from pathlib import Path
+
+    return Path(p) if p else None
+
+
+def _sweep_config(args, surface: str):
+    from pathlib import Path
+
+    from kicksim.errors import UserError
+    from kicksim.experiment.config import apply_overrides, load_merged, validate_config
+    from kicksim.paths import REPO_ROOT
+
+    path = Path(args.config) if args.config else Path("experiments/calibration.toml")
+    if not path.is_file() and not args.config:
+        path = REPO_ROOT / "experiments" / "calibration.toml"
+    if not path.is_file():
+        raise UserError(f"{path}: no such experiment file")
+    data, sources = load_merged(path)
+    over = [f"kick.surface={json.dumps(surface)}"]
+    if args.repeats is not None:
+        over.append(f"experiment.trials={args.repeats}")
+    if args.seed is not None:
+        over.append(f"experiment.seed={args.seed}")
+    if args.perception_noise_m is not None:
+        over.append(f"kick.perception_noise_m={args.perception_noise_m}")
+    apply_overrides(data, sources, over)
+    if args.times_s:
+        data.setdefault("sweep", {})["kick.interpolation_time_s"] = list(args.times_s)
+        sources["sweep.kick.interpolation_time_s"] = "--times-s"
+    cfg = validate_config(data, sources, str(path))
+    if cfg.kind.name != "calibration":
+        raise UserError(f"{path}: kind is {cfg.kind.name!r}; kicksim calibrate needs kind 'calibration'")
+    if "kick.interpolation_time_s" not in cfg.resolved["sweep"]:
+        raise UserError(f"{path}: the [sweep] must list kick.interpolation_time_s (or pass --times-s)")
+    return cfg, path
+
+
+def _physics(args) -> int:
+    from kicksim.calibration.sweep import run_kicks
+
+    surface = _check_surface(args.surface, "kicksim calibrate")
+    cfg, path = _sweep_config(args, surface)
+    n = len(cfg.conditions) * cfg.engine["trials"]
+    _err(f"calibration sweep on {surface}: {len(cfg.conditions)} interpolation times x "
+         f"{cfg.engine['trials']} kicks = {n} physics kicks, {args.jobs} worker(s)")
+    kicks = run_kicks(cfg, n_jobs=args.jobs)
+    details = {
+        "experiment_file": str(path),
+        "seed": cfg.engine["seed"],
+        "repeats": cfg.engine["trials"],
+        "interpolation_times_s": [float(v) for v in cfg.resolved["sweep"]["kick.interpolation_time_s"]],
+        "robot_variant": cfg.resolved["kick"]["robot_variant"],
+        "perception_noise_m": cfg.resolved["kick"]["perception_noise_m"],
+        "moved_min_m": cfg.resolved["kick"]["moved_min_m"],
+    }
+    return _fit_kicks(args, surface, kicks, details, write_kicks=True)
+
+
+def _from_run(args) -> int:
+    """Fit the kicks of a stored `kicksim run` of kind calibration (results/<name>/<run-id>/)."""
+    from pathlib import Path
+
+    import pandas as pd
+
+    from kicksim.errors import UserError
+
+    run_dir = Path(args.from_run)
+    manifest = run_dir / "manifest.json"
+    parts = sorted((run_dir / "trials").glob("part-*.parquet"))
+    if not manifest.is_file() or not parts:
+        raise UserError(f"{run_dir}: not a run directory (needs manifest.json and trials/part-*.parquet)")
+    doc = json.loads(manifest.read_text())
+    resolved = doc.get("config") or doc.get("resolved") or {}
+    kind = doc.get("kind") or resolved.get("experiment", {}).get("kind")
+    if kind != "calibration":
+        raise UserError(f"{run_dir}: a run of kind {kind!r}; kicksim calibrate needs kind 'calibration'")
+    surface = resolved.get("kick", {}).get("surface")
+    if args.surface and args.surface != surface:
+        raise UserError(f"{run_dir}: the kicks are on surface {surface!r}, not {args.surface!r}")
+    surface = _check_surface(surface, "--from-run")
+    kicks = pd.concat([pd.read_parquet(p) for p in parts], ignore_index=True)
+    kicks["error"] = kicks["error"].fillna("").astype(str) if "error" in kicks else ""
+    if "failed" in kicks:
+        kicks.loc[kicks["failed"].astype(bool) & (kicks["error"] == ""), "error"] = "failed"
+    details = {"run_dir": str(run_dir), "seed": resolved.get("experiment", {}).get("seed"),
+               "repeats": resolved.get("experiment", {}).get("trials")}
+    return _fit_kicks(args, surface, kicks, details, write_kicks=False, source=f"run:{run_dir}")
+
+
+def _fit_kicks(args, surface: str, kicks, details: dict, *, write_kicks: bool,
+               source: str = "physics") -> int:
+    from pathlib import Path
+
+    from kicksim.calibration.fit import MIN_POINTS, fit_kick_law
+    from kicksim.calibration.plot import plot_calibration
+    from kicksim.calibration.store import write_calibration, write_text_atomic
+    from kicksim.errors import RunError
+
+    failed = kicks[kicks["error"] != ""]
+    ok = kicks[kicks["error"] == ""]
+    moved = ok["moved"].astype(bool)
+    edge_col = ok["at_carpet_edge"].astype(bool) if "at_carpet_edge" in ok else moved & False
+    still = ok[~moved]
+    edge = ok[moved & edge_col]
+    used = ok[moved & ~edge_col]
+    for r in failed.itertuples():
+        _err(f"kick at t = {r.interpolation_time_s} s, trial {r.trial} failed: {r.error}")
+    out_dir = Path("results") / "calibration"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    kicks_csv = None
+    if write_kicks:
+        kicks_csv = out_dir / f"{surface}_kicks.csv"
+        write_text_atomic(kicks_csv, kicks.to_csv(index=False))
+        details["kicks_file"] = str(kicks_csv)
+    if len(used) < MIN_POINTS:
+        raise RunError(f"only {len(used)} of {len(kicks)} kicks moved the ball and stayed on the "
+                       f"carpet; cannot fit" + (f" (kicks in {kicks_csv})" if kicks_csv else ""))
+    try:
+        fit = fit_kick_law(used["interpolation_time_s"], used["distance_m"], confidence=args.confidence)
+    except ValueError as e:
+        raise RunError(f"cannot fit the kicks on {surface}: {e}"
+                       + (f" (kicks in {kicks_csv})" if kicks_csv else "")) from None
+    details.update(n_failed=int(len(failed)), n_at_carpet_edge=int(len(edge)))
+    written = None
+    if not args.no_write:
+        written = write_calibration(surface, fit, source=source, n_excluded=len(still),
+                                    details=details, path=_path(args.out))
+    plot = plot_calibration(fit, used["interpolation_time_s"], used["distance_m"],
+                            args.plot or out_dir / f"{surface}_fit.png",
+                            title=f"Kick law on {surface} (physics)", n_excluded=len(still))
+    if args.json:
+        print(json.dumps(_fit_json(fit, surface=surface, n_excluded=int(len(still)),
+                                   n_failed=int(len(failed)), n_at_carpet_edge=int(len(edge)),
+                                   written=str(written) if written else None), indent=2))
+    else:
+        _print_fit(fit, f"kick law on {surface}")
+        print(f"  {len(still)} kick(s) did not move the ball and {len(edge)} stopped at the carpet's "
+              f"edge (recorded, left out of the fit); {len(failed)} failed")
+    for p in (written, plot, kicks_csv):
+        if p:
+            _err(f"wrote {p}")
+    return 0
+
+
+def _verify(args) -> int:
+    from pathlib import Path
+
+    from kicksim.calibration.store import calibration_path, stored_constants, write_text_atomic
+    from kicksim.calibration.verify import DEFAULT_DISTANCES_M, headline, reach_m, verify_surface
+    from kicksim.errors import ConfigError
+
+    surface = _check_surface(args.surface, "--verify")
+    cal = stored_constants(surface)
+    if cal is None:
+        raise ConfigError(f"surface {surface!r} has no calibration; make it with "
+                          f"`kicksim calibrate --surface {surface}`", source=str(calibration_path(surface)))
+    table, kicks = verify_surface(
+        surface, cal, distances_m=args.distances_m or DEFAULT_DISTANCES_M,
+        repeats=args.repeats or 3, seed=2010 if args.seed is None else args.seed, n_jobs=args.jobs,
+        perception_noise_m=0.0 if args.perception_noise_m is None else args.perception_noise_m,
+    )
+    out_dir = Path("results") / "calibration"
+    out_dir.mkdir(parents=True, exist_ok=True)
+    csv_path = out_dir / f"{surface}_verify.csv"
+    write_text_atomic(csv_path, kicks.to_csv(index=False))
+    head = headline(table)
+    head_r = headline(table, reachable=True)
+    reach = reach_m(cal)
+    if args.json:
+        rows = table.to_dict(orient="records")
+        print(json.dumps({"surface": surface, "calibration": {"a": cal[0], "b": cal[1]},
+                          "reach_m": reach, "median_abs_rel_err": head,
+                          "median_abs_rel_err_reachable": head_r, "table": rows},
+                         indent=2, default=float))
+    else:
+        print(f"closing the loop on {surface}: refit a = {cal[0]:.4f}, b = {cal[1]:.4f}; "
+              f"paper a = -0.215, b = 1.824")
+        print(f"{'commanded m':>11}  {'calibration':>11}  {'t s':>6}  {'achieved median m':>17}  {'median |err|':>12}")
+        body = table[table["cmd_distance_m"].notna()].sort_values(["cmd_distance_m", "calibration"],
+                                                                  ascending=[True, False])
+        for r in body.itertuples():
+            flag = "" if r.calibration != "refit" or r.reachable else "  beyond the refit's reach"
+            print(f"{r.cmd_distance_m:11.2f}  {r.calibration:>11}  {r.interpolation_time_s:6.3f}  "
+                  f"{r.achieved_median_m:17.3f}  {100 * r.median_abs_rel_err:11.1f}%{flag}")
+        for label, v in head.items():
+            print(f"median absolute distance error, {label} constants: {100 * v:.1f}%")
+        if reach < max(body["cmd_distance_m"]):
+            print(f"the refit law reaches {reach:.2f} m at 0.05 s on {surface}; over the commands up "
+                  f"to that: refit {100 * head_r.get('refit', float('nan')):.1f}%, "
+                  f"paper {100 * head_r.get('paper', float('nan')):.1f}% (the paper's figure there "
+                  f"uses the refit's reach too)")
+    _err(f"wrote {csv_path}")
+    return 0
+
+
+def run(args) -> int:
+    if args.from_csv:
+        return _from_csv(args)
+    if args.from_run:
+        return _from_run(args)
+    if args.verify:
+        return _verify(args)
+    return _physics(args)

@@ -1,0 +1,52 @@
+"""Kind ``calibration``: one physics kick per trial, for the kick law sweep and the surrogate data.
+
+The calibration sweep sets ``kick.interpolation_time_s`` explicitly (sweep it over 0.05-0.5 s, with
+``trials`` repeats per time); the surrogate data leaves it unset (the default: the engine takes it from
+``kick.calibration_a_s``/``calibration_b_s``, or from the surface's calibration file when those are
+unset too) and sweeps the commanded distance, heading and perception noise.
+Every kick is recorded, including those that do not move the ball (``moved`` false), so that a fit
+can leave them out and say how many.
+"""
+
+from kicksim.experiment.schema import ExperimentKind, Metric, Param, Section
+
+KICK = Section(
+    {
+        "surface": Param("str", "competition_carpet", "field surface preset (configs/surfaces)"),
+        "robot_variant": Param("str", "v33", "Nao variant of the kick engine"),
+        "interpolation_time_s": Param(
+            "float", None,
+            "Kick-state interpolation time; unset: from the calibration and the commanded distance",
+            unit="s", min=0.05, max=0.5, nullable=True,
+        ),
+        "distance_m": Param("float", 2.0, "commanded distance", unit="m", min=0.5, max=3.5),
+        "heading_deg": Param("float", 0.0, "commanded heading, left positive", unit="deg",
+                             min=-30.0, max=30.0),
+        "perception_noise_m": Param("float", 0.0, "std. dev. of the Check Ball ball estimate",
+                                    unit="m", min=0.0, max=0.2),
+        "calibration_a_s": Param("float", None,
+                                 "kick law slope a (s per unit of ln mm); unset: the surface's "
+                                 "calibration file (or the paper's law)", unit="s", max=0.0,
+                                 min_exclusive=False, nullable=True),
+        "calibration_b_s": Param("float", None, "kick law intercept b; set with calibration_a_s",
+                                 unit="s", nullable=True),
+        "moved_min_m": Param("float", 0.05, "a kick moved the ball when it rolled at least this",
+                             unit="m", min=0.0),
+    },
+    doc="one kick: surface, command, noise, calibration",
+)
+
+KIND = ExperimentKind(
+    name="calibration",
+    description="physics kicks at explicit interpolation times (kick law refit) or commands (surrogate data)",
+    sections={"kick": KICK},
+    trial="kicksim.calibration.sweep:run_trial",
+    worker_init="kicksim.calibration.sweep:worker_init",
+    metrics={
+        "distance_m": Metric("mean", "achieved distance, start to rest", "m"),
+        "heading_deg": Metric("mean", "achieved heading", "deg"),
+        "moved": Metric("rate", "the ball rolled at least moved_min_m"),
+        "contact": Metric("rate", "the foot touched the ball"),
+        "fell": Metric("rate", "the robot fell"),
+    },
+)

@@ -1,0 +1,192 @@
+"""`kicksim calibrate --surface` and `--verify` end to end, with a stand-in for the physics.
+
+The stand-in kicks the ball to exp((t - b) / a) mm with 3% noise on a surface with known a, b and
+does not move the ball at t >= 0.48 s, so the tests know the answer. The `calibration` kind's rows
+and seeding are checked against the engine's contract.
+"""
+
+import json
+import math
+import tomllib
+
+import numpy as np
+import pytest
+
+from kicksim.calibration import sweep
+from kicksim.cli import main
+from kicksim.experiment.config import load_experiment
+from kicksim.experiment.seeding import streams_for, trial_streams
+from kicksim.kinds.calibration import KIND
+from kicksim.outcome.base import KickResult, interpolation_time_for
+
+TRUE_A, TRUE_B = -0.19, 1.70
+
+
+class StandInPhysics:
+    name = "stand-in"
+
+    def __init__(self, calibration):
+        self.calibration = calibration or (-0.215, 1.824)
+
+    def sample(self, command, context, rng):
+        t = command.interpolation_time_s
+        if t is None:
+            t = interpolation_time_for(command.distance_m, *self.calibration)
+        d = 0.0 if t >= 0.48 else math.exp((t - TRUE_B) / TRUE_A) / 1000 * math.exp(rng.normal(0, 0.03))
+        h = command.heading_rad
+        return KickResult.from_displacement(d * math.cos(h), d * math.sin(h), contact=d > 0,
+                                            fell=False, elapsed_s=2.4, interpolation_time_s=t)
+
+
+@pytest.fixture
+def stand_in(tmp_path, monkeypatch):
+    cfg = tmp_path / "configs"
+    (cfg / "surfaces").mkdir(parents=True)
+    (cfg / "surfaces" / "lab_carpet.toml").write_text("[surface]\n")
+    monkeypatch.setenv("KICKSIM_CONFIG_DIR", str(cfg))
+    monkeypatch.chdir(tmp_path)
+    monkeypatch.setattr(sweep, "_model", lambda kick, state: StandInPhysics(sweep._calibration(kick)))
+    return cfg
+
+
+def test_shipped_experiment_file_is_a_valid_calibration_sweep():
+    cfg = load_experiment("experiments/calibration.toml")
+    times = cfg.resolved["sweep"]["kick.interpolation_time_s"]
+    assert cfg.kind.name == "calibration" and cfg.engine["trials"] == 3
+    assert min(times) == 0.05 and max(times) == 0.5 and len(times) >= 10
+
+
+def test_trial_row_and_seeding_follow_the_engine(stand_in):
+    params = {"kick": KIND.sections["kick"].validate({"interpolation_time_s": 0.2}, prefix="kick",
+                                                      source="test")}
+    row = sweep.run_trial(params, streams_for(1), {})
+    assert row["interpolation_time_s"] == 0.2 and row["moved"] and row["contact"]
+    assert set(row) >= {"distance_m", "heading_deg", "fell", "cmd_distance_m", "perception_noise_m"}
+    cfg = sweep.build_config({"experiment": {"kind": "calibration", "trials": 2, "seed": 5},
+                              "sweep": {"kick.interpolation_time_s": [0.1, 0.3]}})
+    kicks = sweep.run_kicks(cfg)
+    c = cfg.conditions[1]
+    again = sweep.run_trial(c.params, trial_streams(5, c.seed_key, 1), {})
+    got = kicks[(kicks["condition"] == 1) & (kicks["trial"] == 1)].iloc[0]
+    assert got["distance_m"] == again["distance_m"]
+    assert list(kicks["kick.interpolation_time_s"]) == [0.1, 0.1, 0.3, 0.3]
+
+
+def test_sweep_time_outside_range_is_a_config_error(stand_in, capsys):
+    assert main(["calibrate", "--surface", "lab_carpet", "--times-s", "0.04,0.2"]) == 2
+    assert "kick.interpolation_time_s" in capsys.readouterr().err
+
+
+def test_calibrate_surface_refits_and_writes_everything(stand_in, capsys):
+    code = main(["calibrate", "--surface", "lab_carpet", "--json",
+                 "--times-s", "0.05,0.1,0.15,0.2,0.25,0.3,0.35,0.4,0.45,0.5"])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    out = json.loads(captured.out)
+    assert out["n"] == 27 and out["n_excluded"] == 3  # t = 0.5 s does not move the ball
+    assert out["ci_a"][0] <= TRUE_A <= out["ci_a"][1] and out["ci_b"][0] <= TRUE_B <= out["ci_b"][1]
+    doc = tomllib.loads((stand_in / "calibration" / "lab_carpet.toml").read_text())
+    assert doc["calibration"]["a"] == pytest.approx(out["a"])
+    assert doc["fit"]["n_excluded"] == 3 and doc["provenance"]["source"] == "physics"
+    assert doc["provenance"]["repeats"] == 3
+    from kicksim.sim.surfaces import load_calibration
+
+    assert load_calibration("lab_carpet") == (doc["calibration"]["a"], doc["calibration"]["b"])
+    kicks = (stand_in.parent / "results" / "calibration" / "lab_carpet_kicks.csv").read_text()
+    assert kicks.count("\n") == 31 and "False" in kicks
+    assert (stand_in.parent / "results" / "calibration" / "lab_carpet_fit.png").is_file()
+
+
+def test_verify_shows_refit_beats_stale_constants(stand_in, capsys):
+    assert main(["calibrate", "--surface", "lab_carpet", "--repeats", "2"]) == 0
+    capsys.readouterr()
+    assert main(["calibrate", "--verify", "--surface", "lab_carpet", "--json"]) == 0
+    out = json.loads(capsys.readouterr().out)
+    err = out["median_abs_rel_err"]
+    assert err["refit"] <= 0.05 < err["paper"]
+    cmds = sorted({r["cmd_distance_m"] for r in out["table"] if r["cmd_distance_m"] == r["cmd_distance_m"]})
+    assert cmds == [0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5]
+
+
+def test_verify_without_calibration_says_how_to_make_it(stand_in, capsys):
+    assert main(["calibrate", "--verify", "--surface", "lab_carpet"]) == 2
+    assert "kicksim calibrate --surface lab_carpet" in capsys.readouterr().err
+
+
+def test_surface_is_required_and_checked(stand_in, capsys):
+    assert main(["calibrate"]) == 2
+    assert "--surface" in capsys.readouterr().err
+    assert main(["calibrate", "--surface", "nope"]) == 2
+    assert "lab_carpet" in capsys.readouterr().err
+
+
+def test_calibration_row_failure_is_recorded_not_fatal(stand_in, monkeypatch):
+    class Broken(StandInPhysics):
+        def sample(self, command, context, rng):
+            if command.interpolation_time_s == 0.3:
+                raise RuntimeError("solver blew up")
+            return super().sample(command, context, rng)
+
+    monkeypatch.setattr(sweep, "_model", lambda kick, state: Broken(None))
+    cfg = sweep.build_config({"experiment": {"kind": "calibration", "trials": 1},
+                              "sweep": {"kick.interpolation_time_s": [0.1, 0.3]}})
+    kicks = sweep.run_kicks(cfg)
+    assert list(kicks["error"] == "") == [True, False]
+    assert "solver blew up" in kicks["error"].iloc[1]
+    assert np.isnan(kicks["distance_m"].iloc[1])
+
+
+def test_design_points_are_seeded_by_their_index_and_params(stand_in):
+    kicks = [{"distance_m": 1.0 + 0.5 * i, "perception_noise_m": 0.01} for i in range(4)]
+    a = sweep.run_design(kicks, seed=3)
+    b = sweep.run_design(kicks, seed=3, n_jobs=1)
+    assert list(a["distance_m"]) == list(b["distance_m"])
+    assert list(a["cmd_distance_m"]) == [1.0, 1.5, 2.0, 2.5]
+    assert list(sweep.run_design(kicks, seed=4)["distance_m"]) != list(a["distance_m"])
+
+
+def test_kicks_stopped_by_the_carpet_edge_are_left_out(stand_in, capsys):
+    (stand_in / "surfaces" / "short_carpet.toml").write_text(
+        "[surface]\nrolling_deceleration_mps2 = 0.3\nrolling_drag_per_s = 0.2\nlateral_friction = 0.6\n"
+        "restitution = 0.1\nball_lateral_friction = 0.8\nball_restitution = 0.6\nfoot_restitution = 0.6\n"
+        "carpet_length_m = 4.0\ncarpet_width_m = 3.0\nkick_start_x_m = 0.0\n")
+    code = main(["calibrate", "--surface", "short_carpet", "--json", "--no-write",
+                 "--times-s", "0.05,0.1,0.2,0.3,0.4"])
+    out = json.loads(capsys.readouterr().out)
+    assert code == 0
+    # edge at x = 2.0 - 0.3 = 1.7 m: the stand-in reaches 2.7 m at 0.2 s, 1.6 m at 0.3 s
+    assert out["n_at_carpet_edge"] == 9 and out["n"] == 6
+
+
+def test_calibrate_from_an_engine_run(stand_in, capsys, tmp_path):
+    """`kicksim run experiments/calibration.toml` then `kicksim calibrate --from-run RUN_DIR`."""
+    from kicksim.paths import REPO_ROOT
+
+    exp = REPO_ROOT / "experiments" / "calibration.toml"
+    code = main(["run", str(exp), "--trials", "2", "--jobs", "1", "--results", str(tmp_path / "res"),
+                 "--no-progress", "--set", 'kick.surface="lab_carpet"'])
+    out = capsys.readouterr().out
+    assert code == 0
+    run_dir = out.strip().splitlines()[-1].strip()
+    assert main(["calibrate", "--from-run", run_dir, "--json"]) == 0
+    fit = json.loads(capsys.readouterr().out)
+    assert fit["n"] == 18 and fit["n_excluded"] == 2 and fit["surface"] == "lab_carpet"
+    assert fit["ci_a"][0] <= TRUE_A <= fit["ci_a"][1]
+    doc = tomllib.loads((stand_in / "calibration" / "lab_carpet.toml").read_text())
+    assert doc["provenance"]["source"] == f"run:{run_dir}"
+    assert main(["calibrate", "--from-run", str(tmp_path)]) == 2
+
+
+def test_data_without_a_trend_is_an_error_not_a_traceback(stand_in, monkeypatch, capsys):
+    class Flat(StandInPhysics):
+        def sample(self, command, context, rng):
+            d = 1.0 + 0.1 * rng.choice([-1.0, 1.0])  # the same spread at every time, no trend
+            return KickResult.from_displacement(d, 0.0, contact=True, fell=False, elapsed_s=2.4,
+                                                interpolation_time_s=command.interpolation_time_s)
+
+    monkeypatch.setattr(sweep, "_model", lambda kick, state: Flat(None))
+    assert main(["calibrate", "--surface", "lab_carpet", "--times-s", "0.1,0.2,0.3", "--repeats", "4",
+                 "--seed", "1"]) == 1
+    err = capsys.readouterr().err
+    assert "no detectable dependence" in err and "Traceback" not in err
+    assert not (stand_in / "calibration" / "lab_carpet.toml").exists()

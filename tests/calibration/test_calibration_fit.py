@@ -1,0 +1,111 @@
+"""The kick-law fit: exact recovery, interval coverage, inverse, bad input."""
+
+import math
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from kicksim.calibration.fit import PAPER_A, PAPER_B, fit_kick_law, mean_band
+from kicksim.outcome.base import distance_for, interpolation_time_for
+
+
+def _synthetic(rng, a, b, n_per, sigma_ln_d, times=(0.08, 0.15, 0.22, 0.3, 0.38, 0.46)):
+    """Kicks at set times whose distance scatters log-normally around the law (as on a robot)."""
+    t = np.repeat(np.asarray(times), n_per)
+    d = np.exp((t - b) / a + rng.normal(0, sigma_ln_d, t.size)) / 1000.0
+    return t, d
+
+
+def test_exact_data_gives_exact_constants():
+    d = np.array([0.5, 1.0, 2.0, 3.5])
+    t = PAPER_A * np.log(d * 1000) + PAPER_B
+    fit = fit_kick_law(t, d)
+    assert fit.a == pytest.approx(PAPER_A, abs=1e-12)
+    assert fit.b == pytest.approx(PAPER_B, abs=1e-10)
+    assert fit.r2 == pytest.approx(1.0)
+    assert max(abs(r) for r in fit.residuals_s) < 1e-12
+
+
+@pytest.mark.parametrize("n_per, sigma", [(5, 0.10), (1, 0.08)])
+def test_intervals_cover_true_values_about_95_percent(n_per, sigma):
+    """400 synthetic data sets per setting (distance noise 8-10%, as repeated kicks show); with 6
+    points (4 dof) a normal-quantile interval would cover only about 88%, so this checks the t
+    quantile too."""
+    rng = np.random.default_rng(2010)
+    a_true, b_true = -0.19, 1.70
+    repeats = 400
+    cover_a = cover_b = 0
+    for _ in range(repeats):
+        t, d = _synthetic(rng, a_true, b_true, n_per, sigma)
+        fit = fit_kick_law(t, d)
+        cover_a += fit.ci_a[0] <= a_true <= fit.ci_a[1]
+        cover_b += fit.ci_b[0] <= b_true <= fit.ci_b[1]
+    # binomial sd at 400 repeats is 1.1 points: accept 95% +- 3.3 points
+    assert 0.917 <= cover_a / repeats <= 0.983
+    assert 0.917 <= cover_b / repeats <= 0.983
+
+
+def test_standard_errors_match_their_sampling_spread():
+    rng = np.random.default_rng(7)
+    fits = [fit_kick_law(*_synthetic(rng, -0.2, 1.8, 3, 0.08)) for _ in range(300)]
+    for key in ("a", "b"):
+        est = np.array([getattr(f, key) for f in fits])
+        se = np.array([getattr(f, "se_" + key) for f in fits])
+        assert np.std(est) == pytest.approx(np.sqrt(np.mean(se**2)), rel=0.15)
+        assert abs(np.mean(est) - {"a": -0.2, "b": 1.8}[key]) < 3 * np.std(est) / np.sqrt(300)
+
+
+def test_regressing_time_on_distance_would_be_biased():
+    """Why the fit regresses ln d on t: with the noise in the distance, the paper-direction
+    regression shrinks |a|; the calibration direction does not."""
+    from scipy import stats
+
+    rng = np.random.default_rng(11)
+    t, d = _synthetic(rng, -0.2, 1.8, 40, 0.3)
+    fit = fit_kick_law(t, d)
+    naive = stats.linregress(np.log(d * 1000), t).slope
+    assert fit.ci_a[0] <= -0.2 <= fit.ci_a[1]
+    assert abs(naive) < 0.9 * 0.2
+
+
+@settings(max_examples=40, deadline=None)
+@given(a=st.floats(-0.4, -0.05), b=st.floats(0.8, 3.0), t=st.floats(0.05, 0.5))
+def test_inverse_round_trips(a, b, t):
+    d = np.array([0.3, 1.0, 3.0])
+    fit = fit_kick_law(a * np.log(d * 1000) + b, d)
+    assert float(fit.time_for(fit.distance_for(t))) == pytest.approx(t, abs=1e-9)
+    assert float(fit.distance_for(t)) == pytest.approx(distance_for(t, a, b), rel=1e-6)
+
+
+def test_paper_law_matches_base_helpers():
+    fit = fit_kick_law([interpolation_time_for(d) for d in (0.6, 1.2, 2.4, 3.4)], [0.6, 1.2, 2.4, 3.4])
+    assert fit.a == pytest.approx(-0.215) and fit.b == pytest.approx(1.824)
+    assert math.isclose(float(fit.distance_for(0.3)), distance_for(0.3), rel_tol=1e-9)
+
+
+def test_band_contains_fit_and_widens_away_from_data():
+    rng = np.random.default_rng(3)
+    t, d = _synthetic(rng, -0.2, 1.8, 3, 0.05, times=(0.2, 0.25, 0.3))
+    fit = fit_kick_law(t, d)
+    lo, hi = mean_band(fit, np.array([1.4, 4.0]))
+    mid = fit.time_for(np.array([1.4, 4.0]))
+    assert np.all(lo < mid) and np.all(mid < hi)
+    assert (hi - lo)[1] > (hi - lo)[0]
+
+
+@pytest.mark.parametrize(
+    "t, d, msg",
+    [
+        ([0.1, 0.2], [1.0, 2.0], "at least 3"),
+        ([0.1, 0.2, 0.3], [1.0, 0.0, 2.0], "positive"),
+        ([0.1, 0.2, 0.3], [1.0, 1.0, 1.0], "all distances are equal"),
+        ([0.2, 0.2, 0.2], [1.0, 2.0, 3.0], "all interpolation times are equal"),
+        ([0.1, 0.2, 0.3, 0.4], [1.0, 2.0, 1.0, 2.0], "no detectable dependence"),
+        ([0.1, 0.2, float("nan")], [1.0, 2.0, 3.0], "finite"),
+    ],
+)
+def test_bad_input_is_refused(t, d, msg):
+    with pytest.raises(ValueError, match=msg):
+        fit_kick_law(t, d)

@@ -1,0 +1,48 @@
+"""The calibration and the surrogate against the real physics engine (PyBullet), kept small."""
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from kicksim.cli import main
+
+
+@pytest.mark.sim
+def test_physics_sweep_fits_a_falling_law(tmp_path, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
+    code = main(["calibrate", "--surface", "competition_carpet", "--times-s", "0.08,0.18,0.28,0.38,0.48",
+                 "--repeats", "1", "--no-write", "--json"])
+    captured = capsys.readouterr()
+    assert code == 0, captured.err
+    fit = json.loads(captured.out)
+    assert fit["n"] + fit["n_excluded"] + fit["n_at_carpet_edge"] == 5 and fit["written"] is None
+    assert fit["a"] < 0  # longer interpolation time, shorter kick
+    kicks = (tmp_path / "results" / "calibration" / "competition_carpet_kicks.csv").read_text()
+    assert kicks.count("\n") == 6
+
+
+@pytest.mark.sim
+@pytest.mark.slow
+def test_surrogate_agrees_with_a_small_held_out_physics_set():
+    """Held-out physics kicks (new seed, conditions not in the training design) against the shipped
+    competition-carpet surrogate. A coarse agreement check (KS not rejected at 0.1%, mean distance
+    within 20%): it fails when the physics and the shipped model drift apart (refit with
+    `kicksim fit-kick-model --surface competition_carpet`); the full validation table, with its
+    1% / 5% criteria, is `kicksim validate-kick-model`."""
+    from kicksim.calibration.kickmodel import validate_kick_model
+    from kicksim.calibration.sweep import build_config, run_kicks
+    from kicksim.commands.fit_kick_model import kick_config
+    from kicksim.outcome.surrogate import SurrogateKickModel
+
+    model = SurrogateKickModel(surface="competition_carpet")
+    cfg = build_config(kick_config("competition_carpet", [1.25, 2.25], [5.0], [0.015], 12, 99, "t"))
+    held = run_kicks(cfg, n_jobs=1)
+    held = held[held["error"] == ""]
+    table = validate_kick_model(model, held, n_samples=20000, rng=np.random.default_rng(0))
+    assert len(table) == 2
+    assert (table["ks_distance_p"] >= 0.001).all(), table.to_string()
+    assert (table["ks_heading_p"] >= 0.001).all(), table.to_string()
+    assert (table["mean_rel_err"] <= 0.20).all(), table.to_string()
+    assert math.isfinite(table["mean_distance_physics_m"].sum())
