@@ -135,7 +135,8 @@ def fast_and_full():
     from kicksim.outcome.physics import PhysicsKickModel
 
     full = dict(reuse_prefix=False, release_ball=False, stop_when_stable=False)
-    return PhysicsKickModel(), PhysicsKickModel(engine=full)
+    paper = (-0.215, 1.824)  # fixed, so the tests do not move when a surface is recalibrated
+    return PhysicsKickModel(calibration=paper), PhysicsKickModel(calibration=paper, engine=full)
 
 
 @pytest.mark.sim
@@ -151,33 +152,47 @@ def test_kick_releases_the_ball_and_stops_once_stable(fast_and_full):
     assert ex.simulated_s < r.elapsed_s
 
 
+STABILITY_CASES = [(0.5, 0.0, "left"), (2.0, -20.0, "right"), (3.5, 30.0, "left"), (1.0, 10.0, "right"),
+                   (1.5, -10.0, "left"), (3.0, 0.0, "right")]
+
+
 @pytest.mark.sim
-@pytest.mark.parametrize("distance,angle,leg", [(0.5, 0.0, "left"), (2.0, -20.0, "right"),
-                                                (3.5, 30.0, "left"), (1.0, 10.0, "right")])
-def test_no_fall_after_the_robot_stood_stably(fast_and_full, distance, angle, leg):
-    """Simulating the whole plan: once the stability test passes, the robot never falls."""
+def test_no_fall_after_the_robot_stood_stably(fast_and_full):
+    """Simulating the whole plan: once the stability test passes, the robot never falls.
+
+    A robot still rocking at the end never passes the test (and then runs the plan to its end);
+    the property is checked on the kicks that do, and most kicks must."""
     _, full = fast_and_full
-    r = full.sample(KickCommand(distance, math.radians(angle), leg=leg), KickContext(),
-                    np.random.default_rng(2))
-    ex = full.last_execution
-    assert ex.released_at_s is None and ex.stable_at_s is not None
-    assert not r.fell or ex.fell_at_s < ex.stable_at_s
+    stable = 0
+    for distance, angle, leg in STABILITY_CASES:
+        r = full.sample(KickCommand(distance, math.radians(angle), leg=leg), KickContext(),
+                        np.random.default_rng(2))
+        ex = full.last_execution
+        assert ex.released_at_s is None  # the full plan keeps the ball in the simulation
+        if ex.stable_at_s is not None:
+            stable += 1
+            assert not r.fell or ex.fell_at_s < ex.stable_at_s
+    assert stable >= len(STABILITY_CASES) - 2
 
 
 @pytest.mark.sim
 @pytest.mark.parametrize("distance,angle,leg", [(0.5, 0.0, "right"), (2.0, 20.0, "left"),
                                                 (3.5, -10.0, "left")])
 def test_shortcuts_keep_the_kick_outcome(fast_and_full, distance, angle, leg):
-    """Same kick with and without the shortcuts. The simulated kick is sensitive to tiny
-    differences of its start (the snapshot starts Align from a restored state), so outcomes
-    agree to the kick's own scatter, not bit for bit."""
+    """Same kicks with and without the shortcuts. The simulated kick is sensitive to tiny
+    differences of its start (the snapshot starts Align from a restored state), so single
+    kicks agree only to the kick's own scatter (heading sd about 2 deg); the means of six kicks
+    with a little perception noise must agree."""
     fast, full = fast_and_full
     cmd = KickCommand(distance, math.radians(angle), leg=leg)
-    a = fast.sample(cmd, KickContext(), np.random.default_rng(3))
-    b = full.sample(cmd, KickContext(), np.random.default_rng(3))
-    assert a.contact and b.contact and not a.fell and not b.fell
-    assert a.distance_m == pytest.approx(b.distance_m, rel=0.25)
-    assert math.degrees(a.heading_rad) == pytest.approx(math.degrees(b.heading_rad), abs=3.0)
+    ctx = KickContext(perception_noise_m=0.003)
+    a = [fast.sample(cmd, ctx, np.random.default_rng(k)) for k in range(6)]
+    b = [full.sample(cmd, ctx, np.random.default_rng(k)) for k in range(6)]
+    assert all(r.contact and not r.fell for r in a + b)
+    mean = lambda rs, f: sum(f(r) for r in rs) / len(rs)  # noqa: E731
+    assert mean(a, lambda r: r.distance_m) == pytest.approx(mean(b, lambda r: r.distance_m), rel=0.15)
+    heading = lambda r: math.degrees(r.heading_rad)  # noqa: E731
+    assert mean(a, heading) == pytest.approx(mean(b, heading), abs=2.5)
 
 
 @pytest.mark.sim

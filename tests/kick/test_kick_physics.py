@@ -12,11 +12,15 @@ from kicksim.robot.kick_engine import STATES, kick_point_offset
 pytestmark = pytest.mark.sim
 
 
+PAPER_LAW = (-0.215, 1.824)
+"""The paper's constants, so these tests do not move when a surface is recalibrated."""
+
+
 @pytest.fixture(scope="module")
 def model():
     from kicksim.outcome.physics import PhysicsKickModel
 
-    return PhysicsKickModel()
+    return PhysicsKickModel(calibration=PAPER_LAW)
 
 
 def _kick(model, distance, angle_deg, leg=None, seed=1, **kw):
