@@ -2,8 +2,8 @@
 
     .venv/bin/python benchmarks/bench_surrogate.py [--surface NAME]
 
-Uses configs/kick_models/<surface>.json when it exists; otherwise fits a model to kicks from the
-parametric model (same size and shape as a physics-fitted one), so the figure does not depend on
+Uses configs/kick_models/<surface>.json when it exists; otherwise builds a model from kicks of the
+parametric model on the default grid (same size and shape as a physics-built one), so the figure does not depend on
 the physics being available. Pins BLAS to one thread.
 """
 
@@ -32,9 +32,9 @@ def _parametric_model():
     pm, rng, rows = ParametricKickModel(), np.random.default_rng(0), []
     for d in (0.5, 1.0, 1.5, 2.0, 2.5, 3.0, 3.5):
         for h in (-30, -15, 0, 15, 30):
-            for n in (0.0, 0.02, 0.04):
-                for _ in range(3):
-                    r = pm.sample(KickCommand(d, math.radians(h)), KickContext(perception_noise_m=n), rng)
+            for n in (0.0, 0.01, 0.02):
+                for _ in range(24):
+                    r = pm.sample(KickCommand(d, math.radians(h)), KickContext(perception_noise_m=max(n, 0.005)), rng)
                     rows.append(dict(cmd_distance_m=d, cmd_heading_deg=h, perception_noise_m=n,
                                      distance_m=r.distance_m, heading_deg=math.degrees(r.heading_rad),
                                      rest_dx_m=r.rest_dx_m, rest_dy_m=r.rest_dy_m, contact=r.contact,
@@ -59,7 +59,7 @@ def main() -> None:
     for n in (10_000, 100_000, 1_000_000):
         d = rng.uniform(0.5, 3.5, n)
         h = np.radians(rng.uniform(-30, 30, n))
-        nm = rng.uniform(0.0, 0.04, n)
+        nm = rng.uniform(0.0, 0.02, n)
         best = math.inf
         for _ in range(5):
             t0 = time.perf_counter()

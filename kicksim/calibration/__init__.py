@@ -6,6 +6,8 @@
 - :mod:`kicksim.calibration.sweep`: the physics sweep over interpolation times.
 - :mod:`kicksim.calibration.verify`: commanded against achieved distance, refit vs paper constants.
 - :mod:`kicksim.calibration.plot`: points, fit, interval band and the paper's law.
+- :mod:`kicksim.calibration.kickmodel`: the surrogate kick model built from physics kicks on a grid
+  of conditions, and its validation against held-out kicks.
 
 This package imports no pybullet; the physics is imported only by the sweep and verify functions
 that run it.

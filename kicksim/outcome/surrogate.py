@@ -1,32 +1,33 @@
-"""A fitted kick outcome model, sampled fast: the physics engine's kicks, summarised.
+"""A conditional empirical kick outcome model: physics kicks on a grid of conditions, resampled.
 
-Design (a location-scale regression with jointly resampled empirical residuals):
+Design (see docs/calibration.md):
 
-- The condition of a kick is ``x = (commanded distance, commanded heading, perception noise)``,
-  encoded as ``u = ln(d / 2 m)``, ``h = heading / 30 deg``, ``n = noise / 0.05 m`` and clipped to the
-  box the model was fitted on (the model does not extrapolate; a command beyond the trained
-  distances is treated like the nearest trained one, as the engine's clamped interpolation time does).
-- A kick *misses* (ball moves less than ``moved_min_m`` or no foot contact) with probability
-  ``logistic(w_miss . f(x))``; the robot *falls* with probability ``logistic(w_fall . f(x))``
-  (ridge-penalised logistic fits with half a pseudo-event either way, so a rate never fit as
-  exactly 0 or 1 from a finite sample is kept away from the boundary).
-- For kicks that move the ball, the log distance ratio ``ln(d_achieved / d_commanded)``, the heading
-  error (deg) and the kick duration (s) each have a mean ``beta . g(x)`` (least squares, quadratic
-  features) and a scale ``exp(gamma . k(x))`` (least squares on ``ln |residual|``, linear features).
-  The standardised residuals of the training kicks are stored as *triples* and drawn jointly, so
-  the shape of the distributions (skew, heavy tails) and the correlation between distance and
-  heading errors come from the physics, not from a Gaussian assumption.
-- A miss leaves the ball where a training miss left it (a stored miss displacement drawn at
-  random; zero when the training kicks had no miss).
+- The condition of a kick is ``(commanded distance, commanded heading, perception noise)``. The model
+  holds, for every node of a Cartesian grid of conditions (e.g. 7 distances 0.5-3.5 m x 5 headings
+  -30..30 deg x 3 noise levels), the physics kicks run there (e.g. 20): achieved distance, achieved
+  heading, whether the ball moved, whether the robot fell, kick duration.
+- **At a grid node** a draw is one stored kick of that node, chosen uniformly: distance, heading,
+  miss and fall come together from one physics kick (their joint distribution is the physics').
+- **Between nodes** (and for the one-kick path too) the condition has 8 neighbouring nodes with
+  multilinear weights (in ln distance, heading and noise). An *anchor* node is drawn with
+  probability equal to its weight and one of its kicks is drawn: that kick decides miss, fall and
+  duration (so those rates interpolate linearly), and gives the quantile ranks ``(q_d, q_h)`` of its
+  distance ratio ``ln(d / d_node)`` and heading error among the anchor's moved kicks. The result
+  is the weighted mean of the neighbours' empirical quantile functions at those ranks (quantile-wise
+  interpolation, the Wasserstein mean of the neighbouring distributions; the anchor's rank pair
+  carries the distance-heading dependence). At a node this returns the stored kick exactly.
+- Conditions outside the grid are clamped to it (the model does not extrapolate; a command beyond
+  the longest trained distance saturates like the engine's clamped interpolation time).
+- A miss leaves the ball where that stored physics miss left it.
 
-Sampling is a few vectorised numpy operations: :meth:`SurrogateKickModel.sample_batch` draws
-millions of kicks per second; :meth:`SurrogateKickModel.sample` draws one as a KickResult.
-The fitted model lives in ``configs/kick_models/<surface>.json`` (written by
-``kicksim fit-kick-model --surface NAME``).
+Sampling is vectorised numpy: :meth:`SurrogateKickModel.sample_batch` draws millions of kicks per
+second; :meth:`SurrogateKickModel.sample` draws one as a KickResult. The model lives in
+``configs/kick_models/<surface>.json`` (written by ``kicksim fit-kick-model --surface NAME``).
 """
 
 from __future__ import annotations
 
+import bisect
 import json
 import math
 from pathlib import Path
@@ -35,60 +36,15 @@ import numpy as np
 
 from kicksim.errors import ConfigError
 from kicksim.outcome.base import (
+    INTERPOLATION_TIME_MAX_S,
+    INTERPOLATION_TIME_MIN_S,
     KickCommand,
     KickContext,
     KickResult,
     distance_for,
 )
 
-FORMAT_VERSION = 3
-D_REF_M = 2.0
-H_REF_DEG = 30.0
-N_REF_M = 0.05
-
-MEAN_FEATURES = ("1", "u", "u2", "u3", "h", "habs", "h2", "uh", "uhabs", "n", "nu", "n2", "nhabs")
-SCALE_FEATURES = ("1", "u", "h", "habs", "n", "logn")
-LOGN_OFFSET = 0.02
-"""``logn = ln(n + 0.02)`` (1 mm of noise): lets a spread grow like a power of the noise."""
-EVENT_FEATURES = ("1", "u", "habs", "n")
-
-
-def encode(distance_m, heading_deg, noise_m):
-    """The encoded condition (u, h, n) as float arrays."""
-    u = np.log(np.asarray(distance_m, dtype=float) / D_REF_M)
-    h = np.asarray(heading_deg, dtype=float) / H_REF_DEG
-    n = np.asarray(noise_m, dtype=float) / N_REF_M
-    return u, h, n
-
-
-def features(names, u, h, n) -> np.ndarray:
-    """Design matrix (rows: kicks) of the named features of the encoded condition."""
-    u, h, n = np.broadcast_arrays(np.atleast_1d(u), np.atleast_1d(h), np.atleast_1d(n))
-    cols = {
-        "1": lambda: np.ones_like(u),
-        "u": lambda: u,
-        "u2": lambda: u * u,
-        "u3": lambda: u * u * u,
-        "h": lambda: h,
-        "habs": lambda: np.abs(h),
-        "h2": lambda: h * h,
-        "uh": lambda: u * h,
-        "uhabs": lambda: u * np.abs(h),
-        "n": lambda: n,
-        "nu": lambda: n * u,
-        "n2": lambda: n * n,
-        "nhabs": lambda: n * np.abs(h),
-        "logn": lambda: np.log(n + LOGN_OFFSET),
-    }
-    return np.column_stack([cols[k]() for k in names])
-
-
-def gp_mean(gp: dict, points: np.ndarray, x: np.ndarray) -> np.ndarray:
-    """Posterior mean of a residual GP (``lengthscales``, ``signal_var``, ``alpha``) at rows of x."""
-    ls = np.asarray(gp["lengthscales"], dtype=float)
-    A, B = np.atleast_2d(x) / ls, np.asarray(points, dtype=float) / ls
-    d2 = (A * A).sum(1)[:, None] + (B * B).sum(1)[None, :] - 2.0 * (A @ B.T)
-    return float(gp["signal_var"]) * (np.exp(-0.5 * np.maximum(d2, 0.0)) @ np.asarray(gp["alpha"], dtype=float))
+FORMAT_VERSION = 4
 
 
 def model_path_for(surface: str) -> Path:
@@ -97,8 +53,40 @@ def model_path_for(surface: str) -> Path:
     return config_dir() / "kick_models" / f"{surface}.json"
 
 
+def _wrap_deg(x):
+    return (np.asarray(x, dtype=float) + 180.0) % 360.0 - 180.0
+
+
+def _axis_position(x: np.ndarray, axis: np.ndarray):
+    """Lower node index and fraction of x on a sorted axis (clamped to its ends)."""
+    if len(axis) == 1:
+        return np.zeros(x.shape, dtype=np.int64), np.zeros(x.shape)
+    xc = np.clip(x, axis[0], axis[-1])
+    i = np.clip(np.searchsorted(axis, xc, side="right") - 1, 0, len(axis) - 2)
+    t = (xc - axis[i]) / (axis[i + 1] - axis[i])
+    return i, t
+
+
+def _scalar_position(x: float, axis: list[float]) -> tuple[int, float]:
+    """:func:`_axis_position` for one value, on a plain list."""
+    n = len(axis)
+    if n == 1:
+        return 0, 0.0
+    x = min(max(x, axis[0]), axis[-1])
+    i = min(max(bisect.bisect_right(axis, x) - 1, 0), n - 2)
+    return i, (x - axis[i]) / (axis[i + 1] - axis[i])
+
+
+def _scalar_quantile(sorted_values: list[float], m: int, q: float) -> float:
+    """:meth:`SurrogateKickModel._quantile` for one node and rank."""
+    pos = min(max(q * m - 0.5, 0.0), float(max(m - 1, 0)))
+    i = min(int(pos), max(m - 2, 0))
+    lo, hi = sorted_values[i], sorted_values[min(i + 1, max(m - 1, 0))]
+    return lo + (pos - i) * (hi - lo)
+
+
 class SurrogateKickModel:
-    """Samples kick outcomes from a model fitted to physics kicks on one surface.
+    """Samples kick outcomes from the physics kicks stored on a grid of conditions of one surface.
 
     ``surface`` selects ``configs/kick_models/<surface>.json``; ``model_path`` overrides the file.
     A missing file is a ConfigError naming it and the command that makes it.
@@ -144,150 +132,118 @@ class SurrogateKickModel:
             )
         try:
             self.document = doc
-            box = doc["box"]
-            self._dmin, self._dmax = box["distance_m"]
-            self._hmin, self._hmax = box["heading_deg"]
-            self._nmin, self._nmax = box["perception_noise_m"]
-            self._beta = np.array(doc["mean"], dtype=float)      # (n_mean_features, 3)
-            gp = doc.get("gp") or {"points": [], "targets": [None, None, None]}
-            pts = np.array(gp["points"], dtype=float).reshape(-1, 3)
-            self._gp = []
-            for g in gp["targets"]:
-                if g is None:
-                    self._gp.append(None)
-                    continue
-                ls = np.array(g["lengthscales"], dtype=float)
-                B = pts / ls
-                w = float(g["signal_var"]) * np.array(g["alpha"], dtype=float)
-                if w.shape != (len(pts),) or ls.shape != (3,):
-                    raise ValueError("gp arrays have the wrong shape")
-                self._gp.append((ls, B, (B * B).sum(1), w))
-            self._gamma = np.array(doc["scale"], dtype=float)    # (n_scale_features, 3)
-            self._resid = np.array(doc["residuals"], dtype=float)  # (m, 3)
-            self._w_miss = np.array(doc["miss"], dtype=float)
-            self._w_fall = np.array(doc["fall"], dtype=float)
-            miss_xy = np.array(doc.get("miss_displacements_m", []), dtype=float).reshape(-1, 2)
-            self._miss_xy = miss_xy if miss_xy.size else np.zeros((1, 2))
-            self._miss_elapsed_s = float(doc["miss_elapsed_s"])
+            g = doc["grid"]
+            self.distances_m = np.array(g["distance_m"], dtype=float)
+            self.headings_deg = np.array(g["heading_deg"], dtype=float)
+            self.noises_m = np.array(g["perception_noise_m"], dtype=float)
+            shape = (len(self.distances_m), len(self.headings_deg), len(self.noises_m))
+            nodes = doc["nodes"]
+            n_nodes = shape[0] * shape[1] * shape[2]
+            if len(nodes) != n_nodes:
+                raise ValueError(f"{len(nodes)} nodes for a grid of {n_nodes}")
+            kmax = max(len(nd["distance_m"]) for nd in nodes)
             cal = doc["calibration"]
             self._cal_a, self._cal_b = float(cal["a"]), float(cal["b"])
             self._leg_left_positive = bool(doc.get("leg_left_for_positive_heading", True))
         except (KeyError, TypeError, ValueError) as e:
             raise ConfigError(f"malformed kick model file ({e!r})", source=self._source) from None
-        if self._beta.shape != (len(MEAN_FEATURES), 3) or self._gamma.shape != (len(SCALE_FEATURES), 3) \
-                or self._resid.ndim != 2 or self._resid.shape[1] != 3 or len(self._resid) == 0:
-            raise ConfigError("kick model arrays have the wrong shape", source=self._source)
-        if self._w_miss.shape != (len(EVENT_FEATURES),) or self._w_fall.shape != (len(EVENT_FEATURES),):
-            raise ConfigError("kick model event weights have the wrong shape", source=self._source)
+        for axis in (self.distances_m, self.headings_deg, self.noises_m):
+            if axis.ndim != 1 or len(axis) == 0 or np.any(np.diff(axis) <= 0):
+                raise ConfigError("kick model grid axes must be increasing", source=self._source)
+        if np.any(self.distances_m <= 0):
+            raise ConfigError("kick model grid distances must be positive", source=self._source)
+        self._log_d_axis = np.log(self.distances_m)
+        self._shape = shape
+        J = n_nodes
+        # per node, per stored kick (padded to kmax)
+        self._count = np.zeros(J, dtype=np.int64)
+        self._dist = np.zeros((J, kmax))
+        self._head = np.zeros((J, kmax))
+        self._moved = np.zeros((J, kmax), dtype=bool)
+        self._fell = np.zeros((J, kmax), dtype=bool)
+        self._elapsed = np.zeros((J, kmax))
+        self._qd = np.zeros((J, kmax))   # quantile rank of the kick's distance among the node's moved
+        self._qh = np.zeros((J, kmax))   # ... and of its heading error
+        self._sorted_lr = np.zeros((J, kmax))  # node's moved kicks: sorted ln(d / d_node)
+        self._sorted_he = np.zeros((J, kmax))  # sorted heading error (deg)
+        self._n_moved = np.zeros(J, dtype=np.int64)
+        try:
+            for j, nd in enumerate(nodes):
+                id_, ih, inn = np.unravel_index(j, shape)
+                d = np.asarray(nd["distance_m"], dtype=float)
+                h = np.asarray(nd["heading_deg"], dtype=float)
+                mv = np.asarray(nd["moved"], dtype=bool)
+                fl = np.asarray(nd["fell"], dtype=bool)
+                el = np.asarray(nd["elapsed_s"], dtype=float)
+                k = len(d)
+                if k == 0 or not (len(h) == len(mv) == len(fl) == len(el) == k):
+                    raise ValueError(f"node {j}: kick arrays of unequal or zero length")
+                self._count[j] = k
+                self._dist[j, :k], self._head[j, :k] = d, h
+                self._moved[j, :k], self._fell[j, :k], self._elapsed[j, :k] = mv, fl, el
+                m = int(mv.sum())
+                self._n_moved[j] = m
+                if m:
+                    lr = np.log(np.maximum(d[mv], 1e-9) / self.distances_m[id_])
+                    he = _wrap_deg(h[mv] - self.headings_deg[ih])
+                    od, oh = np.argsort(lr, kind="stable"), np.argsort(he, kind="stable")
+                    self._sorted_lr[j, :m], self._sorted_he[j, :m] = lr[od], he[oh]
+                    self._sorted_lr[j, m:], self._sorted_he[j, m:] = lr[od][-1], he[oh][-1]
+                    rd, rh = np.empty(m), np.empty(m)
+                    rd[od], rh[oh] = (np.arange(m) + 0.5) / m, (np.arange(m) + 0.5) / m
+                    idx = np.flatnonzero(mv)
+                    self._qd[j, idx], self._qh[j, idx] = rd, rh
+        except (KeyError, TypeError, ValueError) as e:
+            raise ConfigError(f"malformed kick model file ({e!r})", source=self._source) from None
         # plain-Python copies for the one-kick path
-        self._beta_l = [tuple(self._beta[:, j].tolist()) for j in range(3)]
-        self._gamma_l = [tuple(self._gamma[:, j].tolist()) for j in range(3)]
-        self._resid_l = [tuple(r) for r in self._resid.tolist()]
-        self._miss_l = [tuple(r) for r in self._miss_xy.tolist()]
-        self._w_miss_l = tuple(self._w_miss.tolist())
-        self._w_fall_l = tuple(self._w_fall.tolist())
-        self._has_gp = any(g is not None for g in self._gp)
-        if self._has_gp:
-            self._build_gp_table()
+        self._axes_l = (self._log_d_axis.tolist(), self.headings_deg.tolist(), self.noises_m.tolist())
+        self._count_l = self._count.tolist()
+        self._n_moved_l = self._n_moved.tolist()
+        self._kicks_l = [list(zip(self._dist[j].tolist(), self._head[j].tolist(), self._moved[j].tolist(),
+                                  self._fell[j].tolist(), self._elapsed[j].tolist(), self._qd[j].tolist(),
+                                  self._qh[j].tolist(), strict=True)) for j in range(J)]
+        self._sorted_lr_l = self._sorted_lr.tolist()
+        self._sorted_he_l = self._sorted_he.tolist()
+
+    # -- interpolation ---------------------------------------------------------------------------
+    def neighbours(self, distance_m, heading_deg, noise_m):
+        """The 8 neighbouring node indices and multilinear weights of conditions (arrays (N, 8))."""
+        ld = np.log(np.maximum(np.asarray(distance_m, dtype=float), 1e-9))
+        i0, t0 = _axis_position(ld, self._log_d_axis)
+        i1, t1 = _axis_position(np.asarray(heading_deg, dtype=float), self.headings_deg)
+        i2, t2 = _axis_position(np.asarray(noise_m, dtype=float), self.noises_m)
+        n0, n1, n2 = self._shape
+        nodes, weights = [], []
+        for a in (0, 1):
+            ia = np.minimum(i0 + a, n0 - 1)
+            wa = t0 if a else 1.0 - t0
+            for b in (0, 1):
+                ib = np.minimum(i1 + b, n1 - 1)
+                wb = t1 if b else 1.0 - t1
+                for c in (0, 1):
+                    ic = np.minimum(i2 + c, n2 - 1)
+                    wc = t2 if c else 1.0 - t2
+                    nodes.append((ia * n1 + ib) * n2 + ic)
+                    weights.append(wa * wb * wc)
+        return np.stack(nodes, axis=1), np.stack(weights, axis=1)
+
+    def _quantile(self, table: np.ndarray, nodes: np.ndarray, q: np.ndarray) -> np.ndarray:
+        """Empirical quantile (linear between order statistics at ranks (i + 0.5) / m) of each
+        row's node, at ranks q."""
+        m = self._n_moved[nodes]
+        pos = np.clip(q * m - 0.5, 0.0, np.maximum(m - 1, 0).astype(float))
+        i = np.minimum(pos.astype(np.int64), np.maximum(m - 2, 0))
+        f = pos - i
+        lo = table[nodes, i]
+        hi = table[nodes, np.minimum(i + 1, np.maximum(m - 1, 0))]
+        return lo + f * (hi - lo)
+
+    def box(self) -> dict:
+        return {"distance_m": [float(self.distances_m[0]), float(self.distances_m[-1])],
+                "heading_deg": [float(self.headings_deg[0]), float(self.headings_deg[-1])],
+                "perception_noise_m": [float(self.noises_m[0]), float(self.noises_m[-1])]}
 
     # -- sampling --------------------------------------------------------------------------------
-    def expected(self, distance_m, heading_deg, noise_m):
-        """Per-condition means of (ln distance ratio, heading error deg, duration s) and scales."""
-        d = np.clip(np.asarray(distance_m, dtype=float), self._dmin, self._dmax)
-        hd = np.clip(np.asarray(heading_deg, dtype=float), self._hmin, self._hmax)
-        nm = np.clip(np.asarray(noise_m, dtype=float), self._nmin, self._nmax)
-        u, h, n = encode(d, hd, nm)
-        mu = features(MEAN_FEATURES, u, h, n) @ self._beta
-        if self._has_gp:
-            mu = mu + self._gp_interp(np.column_stack(np.broadcast_arrays(
-                np.atleast_1d(u), np.atleast_1d(h), np.atleast_1d(n))))
-        scale = np.exp(features(SCALE_FEATURES, u, h, n) @ self._gamma)
-        p_miss = _logistic(features(EVENT_FEATURES, u, h, n) @ self._w_miss)
-        p_fall = _logistic(features(EVENT_FEATURES, u, h, n) @ self._w_fall)
-        return d, hd, mu, scale, p_miss, p_fall
-
-    GP_GRID_STEP = 0.04
-    """Spacing (encoded units) of the table the GP corrections are interpolated from; a quarter of
-    the shortest lengthscale the fit allows, so trilinear interpolation is within about 1% of the
-    GP's amplitude."""
-
-    def _build_gp_table(self) -> None:
-        """Tabulate the GP corrections on a grid over the box once; sampling interpolates them."""
-        lo = np.array([math.log(self._dmin / D_REF_M), self._hmin / H_REF_DEG, self._nmin / N_REF_M])
-        hi = np.array([math.log(self._dmax / D_REF_M), self._hmax / H_REF_DEG, self._nmax / N_REF_M])
-        counts = np.maximum(2, np.ceil((hi - lo) / self.GP_GRID_STEP).astype(int) + 1)
-        axes = [np.linspace(lo[k], hi[k], counts[k]) for k in range(3)]
-        mesh = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 3)
-        self._gp_lo = lo
-        self._gp_step = np.where(hi > lo, (hi - lo) / (counts - 1), 1.0)
-        self._gp_counts = counts
-        self._gp_table = self._gp_correction(mesh).reshape(*counts, 3)
-        self._gp_flat = self._gp_table.ravel().tolist()
-        self._gp_lo_l = lo.tolist()
-        self._gp_step_l = self._gp_step.tolist()
-        self._gp_counts_l = [int(c) for c in counts]
-
-    def _gp_interp_scalar(self, x: tuple[float, float, float]) -> list[float]:
-        """:meth:`_gp_interp` for one condition, in plain Python (the one-kick path)."""
-        idx, frac = [], []
-        for k in range(3):
-            c = self._gp_counts_l[k]
-            f = min(max((x[k] - self._gp_lo_l[k]) / self._gp_step_l[k], 0.0), c - 1.0)
-            i = min(int(f), max(c - 2, 0))
-            idx.append(i)
-            frac.append(f - i)
-        c1, c2 = self._gp_counts_l[1], self._gp_counts_l[2]
-        out = [0.0, 0.0, 0.0]
-        T = self._gp_flat
-        for a in (0, 1):
-            ia = min(idx[0] + a, self._gp_counts_l[0] - 1)
-            wa = frac[0] if a else 1.0 - frac[0]
-            for b in (0, 1):
-                ib = min(idx[1] + b, c1 - 1)
-                wb = frac[1] if b else 1.0 - frac[1]
-                for c in (0, 1):
-                    ic = min(idx[2] + c, c2 - 1)
-                    w = wa * wb * (frac[2] if c else 1.0 - frac[2])
-                    base = ((ia * c1 + ib) * c2 + ic) * 3
-                    out[0] += w * T[base]
-                    out[1] += w * T[base + 1]
-                    out[2] += w * T[base + 2]
-        return out
-
-    def _gp_interp(self, x: np.ndarray) -> np.ndarray:
-        """Trilinear interpolation of the tabulated GP corrections at encoded conditions x."""
-        f = (x - self._gp_lo) / self._gp_step
-        f = np.clip(f, 0.0, self._gp_counts - 1)
-        i0 = np.minimum(f.astype(int), np.maximum(self._gp_counts - 2, 0))
-        t = f - i0
-        i1 = np.minimum(i0 + 1, self._gp_counts - 1)
-        T = self._gp_table
-        out = np.zeros((len(x), 3))
-        for a in (0, 1):
-            ia = i1[:, 0] if a else i0[:, 0]
-            wa = t[:, 0] if a else 1 - t[:, 0]
-            for b in (0, 1):
-                ib = i1[:, 1] if b else i0[:, 1]
-                wb = t[:, 1] if b else 1 - t[:, 1]
-                for c in (0, 1):
-                    ic = i1[:, 2] if c else i0[:, 2]
-                    wc = t[:, 2] if c else 1 - t[:, 2]
-                    out += (wa * wb * wc)[:, None] * T[ia, ib, ic]
-        return out
-
-    def _gp_correction(self, x: np.ndarray) -> np.ndarray:
-        """The residual GPs' posterior means at encoded conditions x (rows), in chunks."""
-        out = np.zeros((len(x), 3))
-        for j, g in enumerate(self._gp):
-            if g is None:
-                continue
-            ls, B, b2, w = g
-            for s in range(0, len(x), 8192):
-                A = x[s:s + 8192] / ls
-                d2 = (A * A).sum(1)[:, None] + b2[None, :] - 2.0 * (A @ B.T)
-                out[s:s + 8192, j] = np.exp(-0.5 * np.maximum(d2, 0.0)) @ w
-        return out
-
     def sample_batch(self, distance_m, heading_rad, perception_noise_m, rng: np.random.Generator,
                      *, interpolation_time_s=None) -> dict[str, np.ndarray]:
         """Draw kicks for arrays (or scalars, broadcast) of commands; a dict of equal-length arrays.
@@ -302,47 +258,58 @@ class SurrogateKickModel:
             np.atleast_1d(np.asarray(perception_noise_m, dtype=float)),
         )
         size = dist.shape[0]
+        t_given = None
         if interpolation_time_s is not None:
             t_given = np.broadcast_to(np.atleast_1d(np.asarray(interpolation_time_s, dtype=float)), (size,))
-            has_t = np.isfinite(t_given)
-            dist = np.where(has_t, np.exp((t_given - self._cal_b) / self._cal_a) / 1000.0, dist)
-        else:
-            t_given = None
-        head_deg = np.degrees(head)
-        d_eff, _, mu, scale, p_miss, p_fall = self.expected(dist, head_deg, noise)
-        u_miss = rng.random(size)
-        u_fall = rng.random(size)
-        idx = rng.integers(0, len(self._resid), size)
-        midx = rng.integers(0, len(self._miss_xy), size)
-        z = self._resid[idx]
-        val = mu + scale * z
-        d_out = d_eff * np.exp(val[:, 0])
-        h_out = head + np.radians(val[:, 1])
-        elapsed = val[:, 2]
-        miss = u_miss < p_miss
-        dx = np.where(miss, self._miss_xy[midx, 0], d_out * np.cos(h_out))
-        dy = np.where(miss, self._miss_xy[midx, 1], d_out * np.sin(h_out))
-        d_all = np.hypot(dx, dy)
-        h_all = np.where(d_all > 0, np.arctan2(dy, dx), 0.0)
-        t = self._cal_a * np.log(np.maximum(dist, 1e-9) * 1000.0) + self._cal_b
-        t = np.clip(t, 0.05, 0.5)
+            dist = np.where(np.isfinite(t_given), np.exp((t_given - self._cal_b) / self._cal_a) / 1000.0, dist)
+        d_eff = np.clip(dist, self.distances_m[0], self.distances_m[-1])
+        h_deg = np.clip(np.degrees(head), self.headings_deg[0], self.headings_deg[-1])
+        nodes, w = self.neighbours(d_eff, h_deg, noise)
+        u = rng.random((2, size))
+        # anchor node: drawn with probability equal to its weight
+        cw = np.cumsum(w, axis=1)
+        a = np.minimum((u[0][:, None] * cw[:, -1:] >= cw).sum(axis=1), 7)
+        ja = nodes[np.arange(size), a]
+        k = np.minimum((u[1] * self._count[ja]).astype(np.int64), self._count[ja] - 1)
+        moved = self._moved[ja, k]
+        fell = self._fell[ja, k]
+        elapsed = self._elapsed[ja, k]
+        qd, qh = self._qd[ja, k], self._qh[ja, k]
+        # quantile-wise interpolation over the neighbours that have moved kicks
+        has = self._n_moved[nodes] > 0
+        wm = np.where(has, w, 0.0)
+        wm = wm / np.maximum(wm.sum(axis=1, keepdims=True), 1e-300)
+        lr = np.zeros(size)
+        he = np.zeros(size)
+        for c in range(8):
+            nc = nodes[:, c]
+            lr += wm[:, c] * self._quantile(self._sorted_lr, nc, qd)
+            he += wm[:, c] * self._quantile(self._sorted_he, nc, qh)
+        d_out = d_eff * np.exp(lr)
+        h_out = np.radians(h_deg + he)
+        miss_d, miss_h = self._dist[ja, k], np.radians(self._head[ja, k])
+        d_all = np.where(moved, d_out, miss_d)
+        h_all = np.where(moved, h_out, miss_h)
+        dx, dy = d_all * np.cos(h_all), d_all * np.sin(h_all)
+        t = np.clip(self._cal_a * np.log(np.maximum(dist, 1e-9) * 1000.0) + self._cal_b,
+                    INTERPOLATION_TIME_MIN_S, INTERPOLATION_TIME_MAX_S)
         if t_given is not None:
             t = np.where(np.isfinite(t_given), t_given, t)
         return {
             "rest_dx_m": dx,
             "rest_dy_m": dy,
             "distance_m": d_all,
-            "heading_rad": h_all,
-            "contact": ~miss,
-            "moved": ~miss,
-            "fell": u_fall < p_fall,
-            "elapsed_s": np.where(miss, self._miss_elapsed_s, elapsed),
+            "heading_rad": np.arctan2(np.sin(h_all), np.cos(h_all)),
+            "contact": moved.copy(),
+            "moved": moved,
+            "fell": fell,
+            "elapsed_s": elapsed,
             "interpolation_time_s": t,
         }
 
     def sample(self, command: KickCommand, context: KickContext, rng: np.random.Generator) -> KickResult:
-        """One kick, as a KickResult (scalar arithmetic: the same model as :meth:`sample_batch`,
-        drawn from ``rng`` in a different order, so the two do not give identical numbers)."""
+        """One kick, as a KickResult: the same model and the same draws as a one-element
+        :meth:`sample_batch` (plain-Python arithmetic, fast for one kick at a time)."""
         if context.surface != self.surface and self.model_path is None:
             raise ConfigError(
                 f"this surrogate was fitted on surface {self.surface!r}, the kick is on "
@@ -356,55 +323,61 @@ class SurrogateKickModel:
         if not dist > 0:
             raise ValueError(f"commanded distance must be positive, got {dist}")
         head = command.heading_rad
-        d = min(max(dist, self._dmin), self._dmax)
-        hd = min(max(math.degrees(head), self._hmin), self._hmax)
-        nm = min(max(context.perception_noise_m, self._nmin), self._nmax)
-        u, h, n = math.log(d / D_REF_M), hd / H_REF_DEG, nm / N_REF_M
-        ah = abs(h)
-        fm = (1.0, u, u * u, u * u * u, h, ah, h * h, u * h, u * ah, n, n * u, n * n, n * ah)
-        fs = (1.0, u, h, ah, n, math.log(n + LOGN_OFFSET))
-        fe = (1.0, u, ah, n)
-        draws = rng.random(4)
-        p_miss = _logistic_scalar(_dot(fe, self._w_miss_l))
-        p_fall = _logistic_scalar(_dot(fe, self._w_fall_l))
-        fell = bool(draws[1] < p_fall)
-        if t_cmd is None:
-            t = min(max(self._cal_a * math.log(dist * 1000.0) + self._cal_b, 0.05), 0.5)
-        else:
-            t = float(t_cmd)
         leg = command.leg or (
             ("left" if head > 0 else "right") if self._leg_left_positive
             else ("right" if head > 0 else "left")
         )
-        if draws[0] < p_miss:
-            dx, dy = self._miss_l[min(int(draws[3] * len(self._miss_l)), len(self._miss_l) - 1)]
-            return KickResult.from_displacement(dx, dy, contact=False, fell=fell,
-                                                elapsed_s=self._miss_elapsed_s,
+        if t_cmd is None:
+            t = min(max(self._cal_a * math.log(dist * 1000.0) + self._cal_b, INTERPOLATION_TIME_MIN_S),
+                    INTERPOLATION_TIME_MAX_S)
+        else:
+            t = float(t_cmd)
+        ax_d, ax_h, ax_n = self._axes_l
+        d_eff = min(max(dist, self.distances_m[0]), self.distances_m[-1])
+        h_deg = min(max(math.degrees(head), ax_h[0]), ax_h[-1])
+        i0, t0 = _scalar_position(math.log(d_eff), ax_d)
+        i1, t1 = _scalar_position(h_deg, ax_h)
+        i2, t2 = _scalar_position(float(context.perception_noise_m), ax_n)
+        n0, n1, n2 = self._shape
+        corners = []
+        for a in (0, 1):
+            ia, wa = min(i0 + a, n0 - 1), (t0 if a else 1.0 - t0)
+            for b in (0, 1):
+                ib, wb = min(i1 + b, n1 - 1), (t1 if b else 1.0 - t1)
+                for c in (0, 1):
+                    corners.append(((ia * n1 + ib) * n2 + min(i2 + c, n2 - 1),
+                                    wa * wb * (t2 if c else 1.0 - t2)))
+        u0, u1 = rng.random(2)  # the draws of a one-element sample_batch, in its order
+        total = sum(w for _, w in corners)
+        x, acc, anchor = u0 * total, 0.0, 0
+        for idx, (_, w) in enumerate(corners):
+            acc += w
+            if x >= acc:
+                anchor = idx + 1
+        ja = corners[min(anchor, 7)][0]
+        cnt = self._count_l[ja]
+        dd, hh, moved, fell, elapsed, qd, qh = self._kicks_l[ja][min(int(u1 * cnt), cnt - 1)]
+        if not moved:
+            return KickResult.from_displacement(dd * math.cos(math.radians(hh)), dd * math.sin(math.radians(hh)),
+                                                contact=False, fell=bool(fell), elapsed_s=elapsed,
                                                 interpolation_time_s=t, leg=leg)
-        z = self._resid_l[min(int(draws[2] * len(self._resid_l)), len(self._resid_l) - 1)]
-        corr = self._gp_interp_scalar((u, h, n)) if self._has_gp else (0.0, 0.0, 0.0)
-        vals = [_dot(fm, self._beta_l[j]) + float(corr[j]) + math.exp(_dot(fs, self._gamma_l[j])) * z[j]
-                for j in range(3)]
-        dd = d * math.exp(vals[0])
-        hh = head + math.radians(vals[1])
+        wsum = sum(w for j, w in corners if self._n_moved_l[j] > 0)
+        lr = he = 0.0
+        for j, w in corners:
+            m = self._n_moved_l[j]
+            if m == 0 or w == 0.0:
+                continue
+            w /= wsum
+            lr += w * _scalar_quantile(self._sorted_lr_l[j], m, qd)
+            he += w * _scalar_quantile(self._sorted_he_l[j], m, qh)
+        d_out = d_eff * math.exp(lr)
+        h_out = math.radians(h_deg + he)
+        h_out = math.atan2(math.sin(h_out), math.cos(h_out))
         return KickResult(
-            rest_dx_m=dd * math.cos(hh), rest_dy_m=dd * math.sin(hh), distance_m=dd,
-            heading_rad=hh, contact=True, fell=fell, elapsed_s=vals[2],
+            rest_dx_m=d_out * math.cos(h_out), rest_dy_m=d_out * math.sin(h_out),
+            distance_m=d_out, heading_rad=h_out, contact=True, fell=bool(fell), elapsed_s=elapsed,
             interpolation_time_s=t, leg=leg,
         )
 
     def commanded_distance_for_time(self, interpolation_time_s: float) -> float:
         return distance_for(interpolation_time_s, self._cal_a, self._cal_b)
-
-
-def _dot(a, b) -> float:
-    return sum(x * y for x, y in zip(a, b, strict=True))
-
-
-def _logistic_scalar(z: float) -> float:
-    return 1.0 / (1.0 + math.exp(-min(max(z, -50.0), 50.0)))
-
-
-def _logistic(z):
-    return 1.0 / (1.0 + np.exp(-np.clip(z, -50, 50)))
-

@@ -44,7 +44,11 @@ def test_kick_model_file_is_small_loadable_and_validated(surface):
     doc = json.loads(path.read_text())
     assert doc["surface"] == surface and doc["n_kicks"] >= 300
     assert doc["provenance"]["source"] in ("physics", f"kicks:results/kick_models/{surface}_train.csv")
-    assert doc["validation"]["conditions"] >= 10  # the held-out comparison is recorded, pass or fail
+    assert doc["grid"]["distance_m"][0] <= 0.5 and doc["grid"]["distance_m"][-1] >= 3.5
+    assert doc["grid"]["heading_deg"][0] <= -30 and doc["grid"]["heading_deg"][-1] >= 30
+    assert min(len(nd["distance_m"]) for nd in doc["nodes"]) >= 10
+    # the held-out comparison at the grid conditions is recorded, pass or fail
+    assert doc["validation"]["conditions"] == len(doc["nodes"]) and doc["validation"]["at"] == "grid"
     cal = tomllib.loads((REPO_ROOT / "configs" / "calibration" / f"{surface}.toml").read_text())
     assert (doc["calibration"]["a"], doc["calibration"]["b"]) == (cal["calibration"]["a"],
                                                                   cal["calibration"]["b"])
