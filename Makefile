@@ -23,6 +23,7 @@ run: $(VENV)/.installed
 	$(BIN)/kicksim run $(MAIN_EXPERIMENT)
 
 test: $(VENV)/.installed-dev
+	$(BIN)/ruff check kicksim tests benchmarks
 	$(BIN)/python -m pytest
 
 test-fast: $(VENV)/.installed-dev

@@ -8,9 +8,7 @@ Prints one line per figure with its target. Wall-clock figures depend on the mac
 from __future__ import annotations
 
 import argparse
-import json
 import os
-import resource
 import subprocess
 import sys
 import tempfile

@@ -6,6 +6,8 @@ import argparse
 import json
 import sys
 
+from kicksim.commands._args import float_list
+
 NAME = "calibrate"
 HELP = "refit the kick law t = a ln(d) + b (physics sweep or measured CSV) or verify it"
 DESCRIPTION = """\
@@ -24,16 +26,6 @@ Refit the kick law t = a*ln(d) + b (t in s, d in mm, natural log; paper Section 
 """
 
 
-def _float_list(text: str) -> list[float]:
-    try:
-        vals = [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
-    if not vals:
-        raise argparse.ArgumentTypeError("expected at least one number")
-    return vals
-
-
 def add_arguments(p: argparse.ArgumentParser) -> None:
     p.formatter_class = argparse.RawDescriptionHelpFormatter
     src = p.add_mutually_exclusive_group()
@@ -46,11 +38,11 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="surface preset (configs/surfaces); required except with --from-csv")
     p.add_argument("--config", metavar="FILE", default=None,
                    help="experiment file of kind 'calibration' (default: experiments/calibration.toml)")
-    p.add_argument("--times-s", type=_float_list, metavar="T1,T2,...",
+    p.add_argument("--times-s", type=float_list, metavar="T1,T2,...",
                    help="interpolation times to sweep, in [0.05, 0.5] s (default: the config's grid)")
     p.add_argument("--repeats", type=int, metavar="N",
                    help="kicks per interpolation time / commanded distance (default 3)")
-    p.add_argument("--distances-m", type=_float_list, metavar="D1,D2,...",
+    p.add_argument("--distances-m", type=float_list, metavar="D1,D2,...",
                    help="--verify: commanded distances (default 0.5,1.0,...,3.5)")
     p.add_argument("--perception-noise-m", type=float, default=None, metavar="M",
                    help="Check Ball noise of the kicks (sweep default: the config's, 0.01 m; "

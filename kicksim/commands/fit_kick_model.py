@@ -6,6 +6,8 @@ import argparse
 import json
 import sys
 
+from kicksim.commands._args import float_list
+
 NAME = "fit-kick-model"
 HELP = "fit the fast surrogate kick outcome model of a surface from physics kicks"
 DESCRIPTION = """\
@@ -27,16 +29,6 @@ DEFAULT_HEADINGS_DEG = (-30.0, -15.0, 0.0, 15.0, 30.0)
 DEFAULT_NOISE_M = (0.0, 0.01, 0.02)
 DEFAULT_REPEATS = 24
 DEFAULT_SEED = 2010
-
-
-def float_list(text: str) -> list[float]:
-    try:
-        vals = [float(v) for v in text.split(",") if v.strip()]
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {text!r}") from None
-    if not vals:
-        raise argparse.ArgumentTypeError("expected at least one number")
-    return vals
 
 
 def add_arguments(p: argparse.ArgumentParser) -> None:

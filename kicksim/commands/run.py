@@ -2,27 +2,13 @@
 
 from __future__ import annotations
 
+from kicksim.commands._args import int_at_least
+
 NAME = "run"
 HELP = "run an experiment file; the last line printed is the run directory"
 DESCRIPTION = """Run the trials of an experiment file in parallel and store them under
 results/<experiment>/<run-id>/ (manifest.json, trials/part-NNNNN.parquet, summary.csv).
 Prints the summary; the last line printed is the run directory."""
-
-
-def int_at_least(minimum: int):
-    """An argparse type: a whole number >= minimum."""
-    import argparse
-
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
-        if v < minimum:
-            raise argparse.ArgumentTypeError(f"expected a number >= {minimum}, got {v}")
-        return v
-
-    return parse
 
 
 def add_arguments(p) -> None:

@@ -318,6 +318,28 @@ class _ArcToGoalStrategy(Strategy):
     # Decision only when asked for (last_decision); when one is, it evaluates as usual
     _kicks_when_any_valid = False
 
+    def __init__(
+        self,
+        *,
+        region: RegionParams | None = None,
+        field: Field | None = None,
+        max_distance_from_ball_m: float = 0.30,
+        kick_offset_m: float = 0.18,
+        circle_timeout_s: float = 8.0,
+        kick_heading_sigma_deg: float = 5.0,
+        sigma_multiplier: float = 1.0,
+        heading_check: str = "arc",
+    ):
+        self.region = region
+        self.field = field
+        self.max_distance_from_ball_m = max_distance_from_ball_m
+        self.kick_offset_m = kick_offset_m
+        self.circle_timeout_s = circle_timeout_s
+        self.kick_heading_sigma_deg = kick_heading_sigma_deg
+        self.sigma_multiplier = sigma_multiplier
+        self.heading_check = heading_check
+        self._setup()
+
     def _setup(self):
         if self.heading_check not in ("arc", "two_point"):
             raise ValueError(f"heading_check must be 'arc' or 'two_point', not {self.heading_check!r}")
@@ -435,28 +457,6 @@ class FirstValidKick(_ArcToGoalStrategy):
     stochastic = False
     _kicks_when_any_valid = True
 
-    def __init__(
-        self,
-        *,
-        region: RegionParams | None = None,
-        field: Field | None = None,
-        max_distance_from_ball_m: float = 0.30,
-        kick_offset_m: float = 0.18,
-        circle_timeout_s: float = 8.0,
-        kick_heading_sigma_deg: float = 5.0,
-        sigma_multiplier: float = 1.0,
-        heading_check: str = "arc",
-    ):
-        self.region = region
-        self.field = field
-        self.max_distance_from_ball_m = max_distance_from_ball_m
-        self.kick_offset_m = kick_offset_m
-        self.circle_timeout_s = circle_timeout_s
-        self.kick_heading_sigma_deg = kick_heading_sigma_deg
-        self.sigma_multiplier = sigma_multiplier
-        self.heading_check = heading_check
-        self._setup()
-
     def _choose(self, cands):
         for c in cands:
             if _is_valid(c):
@@ -470,28 +470,6 @@ class BestValidKick(_ArcToGoalStrategy):
     name = "best_valid"
     stochastic = False
     _kicks_when_any_valid = True
-
-    def __init__(
-        self,
-        *,
-        region: RegionParams | None = None,
-        field: Field | None = None,
-        max_distance_from_ball_m: float = 0.30,
-        kick_offset_m: float = 0.18,
-        circle_timeout_s: float = 8.0,
-        kick_heading_sigma_deg: float = 5.0,
-        sigma_multiplier: float = 1.0,
-        heading_check: str = "arc",
-    ):
-        self.region = region
-        self.field = field
-        self.max_distance_from_ball_m = max_distance_from_ball_m
-        self.kick_offset_m = kick_offset_m
-        self.circle_timeout_s = circle_timeout_s
-        self.kick_heading_sigma_deg = kick_heading_sigma_deg
-        self.sigma_multiplier = sigma_multiplier
-        self.heading_check = heading_check
-        self._setup()
 
     def _evaluate(self, bx, by, theta, r, opps, all_candidates):
         return evaluate_kicks(self._region, bx, by, theta, r, opps, first_only=False,
@@ -540,15 +518,12 @@ class SamplingKick(_ArcToGoalStrategy):
         self.blocked_penalty_m = blocked_penalty_m
         self.own_goal_penalty_m = own_goal_penalty_m
         self.min_expected_score_m = min_expected_score_m
-        self.region = region
-        self.field = field
-        self.max_distance_from_ball_m = max_distance_from_ball_m
-        self.kick_offset_m = kick_offset_m
-        self.circle_timeout_s = circle_timeout_s
-        self.kick_heading_sigma_deg = kick_heading_sigma_deg
-        self.sigma_multiplier = sigma_multiplier
-        self.heading_check = heading_check
-        self._setup()
+        super().__init__(
+            region=region, field=field, max_distance_from_ball_m=max_distance_from_ball_m,
+            kick_offset_m=kick_offset_m, circle_timeout_s=circle_timeout_s,
+            kick_heading_sigma_deg=kick_heading_sigma_deg, sigma_multiplier=sigma_multiplier,
+            heading_check=heading_check,
+        )
         if kick_model is None:
             from kicksim.outcome.parametric import ParametricKickModel
 
