@@ -1,9 +1,9 @@
 """Physics kicks for the calibration sweep and the surrogate data: the ``calibration`` kind's trial.
 
 :func:`run_trial` is what the experiment engine calls (``kicksim run experiments/calibration.toml``).
-:func:`run_kicks` runs an :class:`~kicksim.experiment.config.ExperimentConfig` of this kind with
-joblib, seeding every trial exactly as the engine does (``trial_streams(seed, condition.seed_key, i)``),
-so ``kicksim calibrate`` and ``kicksim fit-kick-model`` get the same kicks as ``kicksim run`` would.
+:func:`run_kicks` runs an :class:`~kicksim.experiment.config.ExperimentConfig` of this kind through
+the experiment engine, so ``kicksim calibrate`` and ``kicksim fit-kick-model`` get the same kicks,
+seeds and stored runs as ``kicksim run`` would.
 One physics model per worker process and (surface, variant, calibration).
 """
 
@@ -12,7 +12,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from kicksim.experiment.seeding import Streams, trial_streams
+from kicksim.experiment.seeding import Streams
 
 
 def worker_init(params: dict) -> dict:
@@ -103,82 +103,37 @@ def _row(kick: dict, cmd, r) -> dict:
     }
 
 
-_WORKER_STATE: dict = {}
+def run_kicks(cfg, *, n_jobs: int = 1, results_root: str = "results", progress: bool = True):
+    """Run every trial of a ``calibration``-kind config through the experiment engine.
 
-
-def _run_chunk(tasks: list[tuple[dict, int, str, int, dict]]) -> list[dict]:
-    rows = []
-    for params, seed, seed_key, trial, values in tasks:
-        row = {"condition_values": values, "trial": trial}
-        try:
-            row.update(run_trial(params, trial_streams(seed, seed_key, trial), _WORKER_STATE))
-            row["error"] = ""
-        except Exception as e:  # a failed kick is a row, as in the engine
-            from kicksim.errors import UserError
-
-            if isinstance(e, UserError | ImportError):
-                raise
-            row["error"] = f"{type(e).__name__}: {e}"
-        rows.append(row)
-    return rows
-
-
-def run_kicks(cfg, *, n_jobs: int = 1):
-    """Run every trial of a ``calibration``-kind config; a pandas DataFrame, one row per kick.
-
-    Columns: the swept keys (by their dotted names), ``condition``, ``trial``, the trial's outcome
-    columns and ``error`` (empty unless the kick raised).
+    The kicks are stored as a run (``results/<experiment>/<run-id>/``, its path on stderr), seeded
+    and parallelised like any ``kicksim run``. Returns a DataFrame, one row per kick: the swept
+    keys (by their dotted names), ``condition``, ``trial``, the trial's outcome columns and
+    ``error`` (empty unless the kick raised; such kicks are recorded, not fatal).
     """
-    seed = cfg.engine["seed"]
-    trials = cfg.engine["trials"]
-    tasks = []
-    for c in cfg.conditions:
-        tasks.extend((c.params, seed, c.seed_key, i, {"condition": c.id, **c.values})
-                     for i in range(trials))
-    return _run_tasks(tasks, n_jobs)
+    import sys
 
+    from kicksim.experiment.runner import Backend, start_run
+    from kicksim.experiment.store import read_trials
 
-def run_design(kicks: list[dict], *, seed: int, n_jobs: int = 1):
-    """One trial at each of a list of ``kick`` sections (a space-filling design, say).
-
-    Each is validated against the kind's schema (defaults filled in); design point ``i`` draws from
-    ``trial_streams(seed, <canonical JSON of i and its params>, 0)``. Returns a DataFrame like
-    :func:`run_kicks` (``condition`` is the design index).
-    """
-    from kicksim.experiment.seeding import canonical_json
-    from kicksim.kinds.calibration import KIND
-
-    section = KIND.sections["kick"]
-    tasks = []
-    for i, kick in enumerate(kicks):
-        params = {"kick": section.validate(kick, prefix="kick", source=f"<design point {i}>")}
-        key = canonical_json({"kind": "calibration", "design_point": i, "kick": params["kick"]})
-        tasks.append((params, int(seed), key, 0, {"condition": i}))
-    return _run_tasks(tasks, n_jobs)
-
-
-def _run_tasks(tasks, n_jobs):
-    import pandas as pd
-    from joblib import Parallel, delayed
-
-    n_jobs = max(1, int(n_jobs))
-    n_chunks = max(1, min(len(tasks), n_jobs * 4))
-    chunks = [tasks[i::n_chunks] for i in range(n_chunks)]
-    if n_jobs == 1:
-        parts = [_run_chunk(ch) for ch in chunks]
-    else:
-        parts = Parallel(n_jobs=n_jobs, backend="loky")(delayed(_run_chunk)(ch) for ch in chunks)
-    rows = []
-    for part in parts:
-        for r in part:
-            vals = r.pop("condition_values")
-            rows.append({**vals, **r})
-    df = pd.DataFrame(rows)
-    return df.sort_values(["condition", "trial"], kind="stable").reset_index(drop=True)
+    result = start_run(cfg, Backend("loky", max(1, int(n_jobs))), results_root=results_root,
+                       progress=progress)
+    print(f"physics kicks stored in {result.run_dir}", file=sys.stderr)
+    df = read_trials(result.run_dir).rename(columns={"condition_id": "condition"})
+    df["error"] = df["error"].fillna("").astype(str)
+    return df
 
 
 def build_config(data: dict, source: str = "<kicksim>"):
-    """Validate a config dict of the ``calibration`` kind (engine rules) into an ExperimentConfig."""
+    """Validate a config dict of the ``calibration`` kind (engine rules) into an ExperimentConfig.
+
+    A kick that raises is recorded and left out of the fit, so by default no failure rate stops
+    the sweep (``experiment.max_failure_rate = 1``).
+    """
+    import copy
+
     from kicksim.experiment.config import validate_config
 
+    data = copy.deepcopy(data)
+    data.setdefault("experiment", {}).setdefault("max_failure_rate", 1.0)
     return validate_config(data, {}, source)

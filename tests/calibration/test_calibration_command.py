@@ -136,15 +136,6 @@ def test_calibration_row_failure_is_recorded_not_fatal(stand_in, monkeypatch):
     assert np.isnan(kicks["distance_m"].iloc[1])
 
 
-def test_design_points_are_seeded_by_their_index_and_params(stand_in):
-    kicks = [{"distance_m": 1.0 + 0.5 * i, "perception_noise_m": 0.01} for i in range(4)]
-    a = sweep.run_design(kicks, seed=3)
-    b = sweep.run_design(kicks, seed=3, n_jobs=1)
-    assert list(a["distance_m"]) == list(b["distance_m"])
-    assert list(a["cmd_distance_m"]) == [1.0, 1.5, 2.0, 2.5]
-    assert list(sweep.run_design(kicks, seed=4)["distance_m"]) != list(a["distance_m"])
-
-
 def test_kicks_stopped_by_the_carpet_edge_are_left_out(stand_in, capsys):
     (stand_in / "surfaces" / "short_carpet.toml").write_text(
         "[surface]\nrolling_deceleration_mps2 = 0.3\nrolling_drag_per_s = 0.2\nlateral_friction = 0.6\n"
