@@ -261,23 +261,7 @@ class Walker:
                     # walking far: slow down while the target is not ahead (cos of the bearing)
                     speed *= ux if ux > 0.0 else 0.0
                 vx_des, vy_des = ux * speed, uy * speed
-        # _move, inlined (the hot path: one call less per step)
-        dvx, dvy = vx_des - self._vx, vy_des - self._vy
-        n = math.hypot(dvx, dvy)
-        lim = self._acc * dt
-        if n > lim:
-            k = lim / n
-            dvx *= k
-            dvy *= k
-        vx = self._vx = self._vx + dvx
-        vy = self._vy = self._vy + dvy
-        dw = w_des - self._w
-        lim_w = self._acc_w * dt
-        w = self._w = self._w + (-lim_w if dw < -lim_w else (lim_w if dw > lim_w else dw))
-        th_mid = th + 0.5 * w * dt
-        c, s = math.cos(th_mid), math.sin(th_mid)
-        return (x + (c * vx - s * vy) * dt, y + (s * vx + c * vy) * dt,
-                (th + w * dt + math.pi) % _TWO_PI - math.pi)
+        return self._move(x, y, th, vx_des, vy_des, w_des, dt)
 
     def _move(self, x: float, y: float, th: float, vx_des: float, vy_des: float, w_des: float,
               dt: float) -> tuple[float, float, float]:
