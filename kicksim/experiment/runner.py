@@ -37,6 +37,7 @@ from kicksim.experiment.store import (
     new_run_id,
     now_iso,
     package_versions,
+    read_part_columns,
 )
 from kicksim.paths import REPO_ROOT
 
@@ -453,7 +454,7 @@ def _execute(cfg: ExperimentConfig, store: RunStore, plan: Plan, backend: Backen
 
     # account for chunks already on disk (resume)
     for idx in sorted(done):
-        df = pd.read_parquet(store.part_path(idx), engine="pyarrow")
+        df = read_part_columns(store.part_path(idx), ["condition_id", "failed", *([metric] if metric else [])])
         counts["done"] += len(df)
         counts["failed"] += int(df["failed"].sum())
         if metric and len(df):

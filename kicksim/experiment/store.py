@@ -182,22 +182,31 @@ class RunStore:
         return read_trials(self.root)
 
 
+def present_columns(part: Path, wanted) -> list[str]:
+    """Those of ``wanted`` that a part file has (a chunk of failed trials lacks the outcomes)."""
+    import pyarrow.parquet as pq
+
+    names = set(pq.read_schema(part).names)
+    return [c for c in wanted if c in names]
+
+
+def read_part_columns(part: Path, columns) -> pd.DataFrame:
+    return pd.read_parquet(part, engine="pyarrow", columns=present_columns(part, columns))
+
+
 def read_trials(run_dir: str | Path, columns: list[str] | None = None) -> pd.DataFrame:
     """All trial rows of a run, sorted by condition and trial: the run's trials table.
 
     ``columns`` reads only those (where a part has them): summaries of millions of trials read
     just their metric columns.
     """
-    import pyarrow.parquet as pq
 
     tdir = Path(run_dir) / TRIALS_DIR
     parts = sorted(tdir.glob("part-*.parquet")) if tdir.is_dir() else []
     if not parts:
         return pd.DataFrame(columns=list(ENGINE_COLUMNS))
-    frames = []
-    for p in parts:
-        cols = None if columns is None else [c for c in columns if c in pq.read_schema(p).names]
-        frames.append(pd.read_parquet(p, engine="pyarrow", columns=cols))
+    frames = [pd.read_parquet(p, engine="pyarrow") if columns is None else read_part_columns(p, columns)
+              for p in parts]
     nonempty = [f for f in frames if len(f)]
     if not nonempty:
         return frames[0]

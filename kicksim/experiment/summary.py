@@ -25,6 +25,7 @@ from kicksim.experiment.store import (
     TRIALS_DIR,
     RunStore,
     atomic_write_frame,
+    present_columns,
     read_trials,
 )
 
@@ -76,8 +77,8 @@ def collect(run_dir: Path, conditions: list[dict], metrics: dict[str, Metric]) -
     acc: dict[int, dict[str, list]] = {c["id"]: {"trial": [], "failed": [], **{m: [] for m in metrics}}
                                        for c in conditions}
     for part in sorted((Path(run_dir) / TRIALS_DIR).glob("part-*.parquet")):
-        names = set(pq.read_schema(part).names)
-        table = pq.read_table(part, columns=[c for c in ("condition_id", "trial", "failed", *metrics) if c in names])
+        table = pq.read_table(part, columns=present_columns(part, ("condition_id", "trial", "failed", *metrics)))
+        names = set(table.column_names)
         cids = np.unique(table.column("condition_id").to_numpy())
         for c in cids:  # a part holds one chunk, of one condition
             sub = table if len(cids) == 1 else table.filter(pc.equal(table.column("condition_id"), c))
