@@ -54,10 +54,6 @@ class FieldSpec:
             if isinstance(v, float) and v < 0:
                 raise ValueError(f"{f.name} must be >= 0, got {v}")
 
-    @classmethod
-    def from_dict(cls, d: dict) -> FieldSpec:
-        return cls(**d)
-
 
 @dataclass(frozen=True)
 class Landmark:

@@ -50,17 +50,3 @@ class Pose2D:
     def bearing_to(self, wx: float, wy: float) -> float:
         """Bearing (rad, relative to the heading) of a world point."""
         return wrap_angle(math.atan2(wy - self.y, wx - self.x) - self.theta)
-
-
-def polar_point(x: float, y: float, heading: float, distance: float) -> tuple[float, float]:
-    """The point ``distance`` from (x, y) along world heading ``heading``."""
-    return x + distance * math.cos(heading), y + distance * math.sin(heading)
-
-
-def point_segment_distance(px, py, ax, ay, bx, by) -> float:
-    """Distance from point P to segment AB."""
-    abx, aby = bx - ax, by - ay
-    denom = abx * abx + aby * aby
-    t = 0.0 if denom == 0.0 else max(0.0, min(1.0, ((px - ax) * abx + (py - ay) * aby) / denom))
-    cx, cy = ax + t * abx, ay + t * aby
-    return math.hypot(px - cx, py - cy)

@@ -20,7 +20,7 @@ from typing import Any
 from kicksim.errors import ConfigError
 from kicksim.experiment.registry import get_kind
 from kicksim.experiment.schema import REQUIRED, ExperimentKind, Param, Section, did_you_mean
-from kicksim.experiment.seeding import canonical_json
+from kicksim.experiment.seeding import canonical_json, condition_key
 
 ENGINE_SECTION = Section(
     {
@@ -305,7 +305,7 @@ def expand_conditions(resolved: dict, kind: ExperimentKind, paired_axes: list[st
             Condition(
                 id=cid,
                 values=values,
-                key=canonical_json(values),
+                key=condition_key(values),
                 seed_key=canonical_json({"kind": kind.name, "condition": seed_values}),
                 params=params,
             )

@@ -262,9 +262,6 @@ class KickPlan:
     def leg_joint_names(self) -> tuple[str, ...]:
         return C.LEG_JOINTS["left"] + C.LEG_JOINTS["right"]
 
-    def kick_point_of(self, sole_xy) -> np.ndarray:
-        return np.asarray(sole_xy[:2]) + kick_point_offset(self.leg, self.heading_rad)
-
 
 def _ease(u):
     """Smooth interpolation 0 → 1 with zero speed at both ends (cosine profile)."""

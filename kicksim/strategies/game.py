@@ -54,10 +54,6 @@ _INSIDE_LIMIT = math.radians(KICK_INSIDE_MAX_DEG)
 _TIMER_RESET_DISTANCE_M = 1.0  # farther from the ball than this, the circling timer restarts
 
 
-def _wrap(a: float) -> float:
-    return (a + math.pi) % _TWO_PI - math.pi
-
-
 def leg_for(heading_rad: float) -> str | None:
     """The leg that realises a relative heading: beyond 10 deg to one side only the leg on that
     side can (30 deg outside, 10 deg inside); within +-10 deg the engine chooses (None)."""
