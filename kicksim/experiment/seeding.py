@@ -9,6 +9,7 @@ created lazily: a trial pays only for the streams it draws from.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 from typing import Any
@@ -27,6 +28,12 @@ def key_words(text: str, n: int = 4) -> tuple[int, ...]:
     """``n`` 32-bit words from SHA-256 of ``text``: a stable integer key."""
     digest = hashlib.sha256(text.encode("utf-8")).digest()
     return tuple(int.from_bytes(digest[4 * k : 4 * k + 4], "little") for k in range(n))
+
+
+@functools.lru_cache(maxsize=256)
+def stream_words(name: str) -> tuple[int, ...]:
+    """The spawn-key words of a named stream (cached: every trial asks for the same few names)."""
+    return key_words(name, 2)
 
 
 def condition_key(condition: dict[str, Any]) -> str:
@@ -51,7 +58,7 @@ class Streams:
     def __getitem__(self, name: str) -> np.random.Generator:
         g = self._cache.get(name)
         if g is None:
-            ss = np.random.SeedSequence(self._root, spawn_key=self._key + key_words(name, 2))
+            ss = np.random.SeedSequence(self._root, spawn_key=self._key + stream_words(name))
             g = np.random.Generator(np.random.PCG64(ss))
             self._cache[name] = g
         return g
@@ -74,7 +81,7 @@ class Streams:
 
     def seed_sequence(self, name: str) -> np.random.SeedSequence:
         """The SeedSequence behind a stream, for libraries that take one."""
-        return np.random.SeedSequence(self._root, spawn_key=self._key + key_words(name, 2))
+        return np.random.SeedSequence(self._root, spawn_key=self._key + stream_words(name))
 
 
 def trial_streams(root_seed: int, seed_condition_key: str, trial: int) -> Streams:
