@@ -104,7 +104,7 @@ def ks_pvalue(statistic: float, n: int, m: int) -> float:
 
 
 def validate_kick_model(model: SurrogateKickModel, held_out, *, n_samples: int = 20000,
-                        rng: np.random.Generator, alpha: float = 0.01):
+                        rng: np.random.Generator, alpha: float = 0.01, mean_tol: float = 0.05):
     """Per-condition comparison of surrogate samples with held-out physics kicks (a DataFrame).
 
     Distance and heading are compared over the kicks that moved the ball (a miss is its own
@@ -113,7 +113,10 @@ def validate_kick_model(model: SurrogateKickModel, held_out, *, n_samples: int =
     sized by the physics kicks its distribution rests on (``n_model``: the moved kicks of the
     neighbouring grid nodes with positive weight; at a grid node, that node's), because the
     surrogate's distribution is itself an estimate from that many kicks.
-    ``mean_rel_err`` = ``|mean_surrogate / mean_physics - 1|`` of the distance.
+    ``mean_rel_err`` = ``|mean_surrogate / mean_physics - 1|`` of the distance (the criterion);
+    ``mean_rel_diff`` is the same signed, with its 95% interval (``_lo``, ``_hi``), and
+    ``mean_verdict`` says whether that interval shows the difference within ``mean_tol``
+    (:func:`mean_verdict`).
     """
     import pandas as pd
 
@@ -148,6 +151,7 @@ def validate_kick_model(model: SurrogateKickModel, held_out, *, n_samples: int =
         # physics kicks the surrogate's mean rests on (its own draws' error is negligible)
         se_diff = (float(np.sqrt(pdist.var(ddof=1) / len(pdist) + sdist.var(ddof=1) / n_model))
                    if len(pdist) > 1 and len(sdist) > 1 and n_model > 0 else float("nan"))
+        rel, rel_lo, rel_hi = _relative_difference(ms, mp, sdist, pdist, n_model)
         rows.append({
             "cmd_distance_m": d, "cmd_heading_deg": hdeg, "perception_noise_m": nm,
             "n_physics": len(g), "n_physics_moved": int(moved.sum()), "n_model": n_model,
@@ -156,6 +160,7 @@ def validate_kick_model(model: SurrogateKickModel, held_out, *, n_samples: int =
             "mean_distance_surrogate_m": ms,
             "mean_rel_err": abs(ms / mp - 1.0) if mp > 0 else float("inf"),
             "mean_diff_z": _z(ms - mp, se_diff),
+            "mean_rel_diff": rel, "mean_rel_diff_lo": rel_lo, "mean_rel_diff_hi": rel_hi,
             "mean_physics_se_rel": (float(pdist.std(ddof=1) / np.sqrt(len(pdist)) / mp)
                                     if len(pdist) > 1 and mp > 0 else float("nan")),
             "mean_heading_physics_deg": float(ph.mean()) if len(ph) else float("nan"),
@@ -174,7 +179,43 @@ def validate_kick_model(model: SurrogateKickModel, held_out, *, n_samples: int =
         table["ks_distance_ok"] = ~(table["ks_distance_p"] < alpha)
         table["ks_heading_ok"] = ~(table["ks_heading_p"] < alpha)
         table["ks_ok"] = table["ks_distance_ok"] & table["ks_heading_ok"]
+        table["mean_verdict"] = [mean_verdict(lo, hi, mean_tol)
+                                 for lo, hi in zip(table["mean_rel_diff_lo"], table["mean_rel_diff_hi"],
+                                                   strict=True)]
     return table
+
+
+def _relative_difference(ms: float, mp: float, sdist, pdist, n_model: int) -> tuple[float, float, float]:
+    """``ms / mp - 1`` and its 95% interval: delta method, the surrogate's mean resting on the
+    ``n_model`` physics kicks behind it and the physics mean on the held-out kicks, with the
+    Student-t quantile at the Welch-Satterthwaite degrees of freedom of the two parts."""
+    from scipy import stats
+
+    if not (mp > 0 and np.isfinite(ms)):
+        return float("nan"), float("nan"), float("nan")
+    r = ms / mp
+    n_p = len(pdist)
+    a = sdist.var(ddof=1) / n_model / mp**2 if len(sdist) > 1 and n_model > 1 else 0.0
+    b = r**2 * pdist.var(ddof=1) / n_p / mp**2 if n_p > 1 else 0.0
+    se = float(np.sqrt(a + b))
+    if se == 0.0:
+        return r - 1.0, r - 1.0, r - 1.0
+    parts = (a**2 / (n_model - 1) if a > 0 else 0.0) + (b**2 / (n_p - 1) if b > 0 else 0.0)
+    q = float(stats.t.ppf(0.975, (a + b) ** 2 / parts))
+    return r - 1.0, r - 1.0 - q * se, r - 1.0 + q * se
+
+
+def mean_verdict(lo: float, hi: float, tol: float) -> str:
+    """What the 95% interval of the relative mean difference says about ``|difference| <= tol``:
+    ``within`` (the interval lies inside +-tol), ``outside`` (it lies beyond), else
+    ``undetermined`` (too few kicks to tell)."""
+    if not (np.isfinite(lo) and np.isfinite(hi)):
+        return "undetermined"
+    if -tol <= lo and hi <= tol:
+        return "within"
+    if lo > tol or hi < -tol:
+        return "outside"
+    return "undetermined"
 
 
 def _z(diff: float, se: float) -> float:
@@ -204,6 +245,9 @@ def validation_summary(table, *, alpha: float = 0.01, ks_share: float = 0.9,
         "mean_within_tol_share": float((table["mean_rel_err"] <= mean_tol).mean()),
         "mean_tol": mean_tol,
         "mean_z_not_rejected_share": float((table["mean_diff_z"].abs() <= Z_1PCT).mean()),
+        "mean_within_established": int((table["mean_verdict"] == "within").sum()),
+        "mean_outside_established": int((table["mean_verdict"] == "outside").sum()),
+        "mean_undetermined": int((table["mean_verdict"] == "undetermined").sum()),
         "ks_pass": share >= ks_share,
         "mean_pass": worst <= mean_tol,
         "passed": share >= ks_share and worst <= mean_tol,

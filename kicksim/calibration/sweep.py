@@ -92,6 +92,7 @@ def _row(kick: dict, cmd, r) -> dict:
         "perception_noise_m": float(kick["perception_noise_m"]),
         "interpolation_time_s": float(r.interpolation_time_s),
         "distance_m": float(r.distance_m),
+        "distance_per_command": float(r.distance_m) / float(kick["distance_m"]),
         "heading_deg": math.degrees(r.heading_rad),
         "rest_dx_m": float(r.rest_dx_m),
         "rest_dy_m": float(r.rest_dy_m),

@@ -52,11 +52,23 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
                    help="--validate: also compare at the midpoints between grid nodes (informative)")
     p.add_argument("--holdout-repeats", type=int, default=None,
                    help="--validate: held-out kicks per condition (default: --repeats)")
+    add_precision_arguments(p, "grid (and with --validate, held-out)")
     p.add_argument("--json", action="store_true", help="print a JSON summary on stdout")
 
 
-def kick_config(surface: str, distances, headings, noises, repeats: int, seed: int, name: str) -> dict:
-    return {
+PRECISION_METRIC = "distance_per_command"
+"""With --precision, a condition gets kicks until the 95% interval of this row metric (achieved
+over commanded distance) is at most --precision wide on either side."""
+DEFAULT_MAX_REPEATS = 600
+
+
+def kick_config(surface: str, distances, headings, noises, repeats: int, seed: int, name: str,
+                precision: float | None = None, max_repeats: int = DEFAULT_MAX_REPEATS) -> dict:
+    """The ``calibration``-kind config of a grid of kicks; with ``precision``, sequential
+    stopping: ``repeats`` kicks per condition at least, then rounds of ``repeats`` more to every
+    condition whose mean distance (relative to the command) is not yet known to +-``precision``,
+    up to ``max_repeats``."""
+    cfg = {
         "experiment": {"kind": "calibration", "name": name, "trials": int(repeats), "seed": int(seed)},
         "sweep": {
             "kick.distance_m": [float(v) for v in distances],
@@ -65,19 +77,50 @@ def kick_config(surface: str, distances, headings, noises, repeats: int, seed: i
         },
         "kick": {"surface": surface},
     }
+    if precision is not None:
+        cfg["experiment"]["chunk_size"] = int(repeats)
+        cfg["stop"] = {"metric": PRECISION_METRIC, "ci_halfwidth": float(precision),
+                       "max_trials": int(max_repeats)}
+    return cfg
+
+
+def add_precision_arguments(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument("--precision", type=float, default=None, metavar="REL",
+                   help=f"sequential: give each {what} condition more kicks (rounds of --repeats) "
+                        "until the 95%% interval of its mean distance over the command is within "
+                        "+-REL (e.g. 0.025), at most --max-repeats")
+    p.add_argument("--max-repeats", type=int, default=DEFAULT_MAX_REPEATS, metavar="N",
+                   help=f"--precision: at most N kicks per condition (default {DEFAULT_MAX_REPEATS})")
+
+
+def check_precision_arguments(args) -> None:
+    from kicksim.errors import UserError
+
+    prec = getattr(args, "precision", None)
+    if prec is None:
+        return
+    if not 0 < prec < 1:
+        raise UserError(f"--precision must be in (0, 1), got {prec:g}")
+    reps = getattr(args, "repeats", None) or 2
+    if args.max_repeats < reps:
+        raise UserError(f"--max-repeats ({args.max_repeats}) must be at least --repeats ({reps})")
 
 
 def physics_kicks(surface: str, distances, headings, noises, repeats: int, seed: int, jobs: int,
-                  name: str, csv_path):
+                  name: str, csv_path, *, precision: float | None = None,
+                  max_repeats: int = DEFAULT_MAX_REPEATS):
     """Run the grid in physics with the surface's calibration; write the kicks CSV; return them."""
     from kicksim.calibration.store import write_text_atomic
     from kicksim.calibration.sweep import build_config, run_kicks
 
-    cfg = build_config(kick_config(surface, distances, headings, noises, repeats, seed, name),
+    cfg = build_config(kick_config(surface, distances, headings, noises, repeats, seed, name,
+                                   precision, max_repeats),
                        source="--distances-m/--headings-deg/--noise-m")
     n = len(cfg.conditions) * repeats
-    print(f"{name}: {len(cfg.conditions)} conditions x {repeats} kicks = {n} physics kicks on {surface}, "
-          f"{jobs} worker(s)", file=sys.stderr)
+    more = (f" at least, more where the mean distance is not yet known to +-{precision:g} of the "
+            f"command (at most {max_repeats} per condition)" if precision is not None else "")
+    print(f"{name}: {len(cfg.conditions)} conditions x {repeats} kicks = {n} physics kicks on {surface}"
+          f"{more}, {jobs} worker(s)", file=sys.stderr)
     kicks = run_kicks(cfg, n_jobs=jobs)
     write_text_atomic(csv_path, kicks.to_csv(index=False))
     print(f"wrote {csv_path}", file=sys.stderr)
@@ -121,6 +164,7 @@ def run(args) -> int:
     load_preset("surfaces", args.surface)
     if args.repeats < 2:
         raise UserError("--repeats must be at least 2")
+    check_precision_arguments(args)
     out_dir = Path("results") / "kick_models"
     out_dir.mkdir(parents=True, exist_ok=True)
     cal = stored_constants(args.surface)
@@ -135,15 +179,20 @@ def run(args) -> int:
     else:
         csv_path = out_dir / f"{args.surface}_train.csv"
         kicks = physics_kicks(args.surface, args.distances_m, args.headings_deg, args.noise_m,
-                              args.repeats, args.seed, args.jobs, f"kick_model_{args.surface}", csv_path)
+                              args.repeats, args.seed, args.jobs, f"kick_model_{args.surface}", csv_path,
+                              precision=args.precision, max_repeats=args.max_repeats)
         source = "physics"
         failed = int((kicks["error"] != "").sum())
         if failed:
             print(f"{failed} kick(s) failed and are left out", file=sys.stderr)
         kicks = kicks[kicks["error"] == ""]
     prov = {"date": now_iso(), "source": source, "seed": args.seed, "design": "grid",
-            "repeats": args.repeats, "calibration_source": cal_source,
-            "command": "kicksim fit-kick-model --surface " + args.surface}
+            "repeats": args.repeats, "precision": args.precision,
+            "max_repeats": args.max_repeats if args.precision is not None else None,
+            "calibration_source": cal_source,
+            "command": "kicksim fit-kick-model --surface " + args.surface + (
+                f" --precision {args.precision:g} --max-repeats {args.max_repeats}"
+                if args.precision is not None else "")}
     if not args.from_kicks:
         prov.update(distances_m=list(args.distances_m), headings_deg=list(args.headings_deg),
                     noise_m=list(args.noise_m))
@@ -164,12 +213,13 @@ def run(args) -> int:
         vargs = argparse.Namespace(
             surface=args.surface, model=str(path), from_kicks=None, seed=args.seed + 1,
             repeats=reps, jobs=args.jobs, at="grid", samples=vkm.DEFAULT_SAMPLES, json=False,
-            record=True,
+            record=True, precision=args.precision, max_repeats=args.max_repeats,
         )
         summary["validation"] = vkm.validate(vargs, quiet=args.json)
         if args.midpoints:
             margs = argparse.Namespace(**{**vars(vargs), "at": "midpoints", "seed": args.seed + 2,
-                                          "repeats": vkm.DEFAULT_MIDPOINT_REPEATS})
+                                          "repeats": vkm.DEFAULT_MIDPOINT_REPEATS,
+                                          "precision": None})
             summary["validation_midpoints"] = vkm.validate(margs, quiet=args.json)
     if args.json:
         print(json.dumps(summary, indent=2))

@@ -44,6 +44,9 @@ KIND = ExperimentKind(
     worker_init="kicksim.calibration.sweep:worker_init",
     metrics={
         "distance_m": Metric("mean", "achieved distance, start to rest", "m"),
+        "distance_per_command": Metric(
+            "mean", "achieved over commanded distance (the metric of --precision in "
+            "fit-kick-model and validate-kick-model)", "1"),
         "heading_deg": Metric("mean", "achieved heading", "deg"),
         "moved": Metric("rate", "the ball rolled at least moved_min_m"),
         "contact": Metric("rate", "the foot touched the ball"),
