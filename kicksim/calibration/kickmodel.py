@@ -28,6 +28,9 @@ HEADING_DECIMALS = 3
 """Stored headings are rounded to 0.001 deg."""
 
 
+MEAN_TOL = 0.05
+"""The mean-distance tolerance of the validation (issue 4): the pass rule and the verdicts."""
+
 Z_1PCT = 2.5758
 """Two-sided 1% normal quantile: |mean_diff_z| above it means the means differ beyond sampling error."""
 
@@ -104,7 +107,7 @@ def ks_pvalue(statistic: float, n: int, m: int) -> float:
 
 
 def validate_kick_model(model: SurrogateKickModel, held_out, *, n_samples: int = 20000,
-                        rng: np.random.Generator, alpha: float = 0.01, mean_tol: float = 0.05):
+                        rng: np.random.Generator, alpha: float = 0.01, mean_tol: float = MEAN_TOL):
     """Per-condition comparison of surrogate samples with held-out physics kicks (a DataFrame).
 
     Distance and heading are compared over the kicks that moved the ball (a miss is its own
@@ -228,7 +231,7 @@ def _z(diff: float, se: float) -> float:
 
 
 def validation_summary(table, *, alpha: float = 0.01, ks_share: float = 0.9,
-                       mean_tol: float = 0.05) -> dict:
+                       mean_tol: float = MEAN_TOL) -> dict:
     if not len(table):
         return {"conditions": 0, "alpha": alpha, "passed": False}
     err = table["mean_rel_err"].replace([np.inf], np.nan)

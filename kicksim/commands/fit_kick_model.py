@@ -93,7 +93,8 @@ def add_precision_arguments(p: argparse.ArgumentParser, what: str) -> None:
                    help=f"--precision: at most N kicks per condition (default {DEFAULT_MAX_REPEATS})")
 
 
-def check_precision_arguments(args) -> None:
+def check_precision_arguments(args, repeats: int) -> None:
+    """--precision in (0, 1) and a --max-repeats of at least the ``repeats`` kicks per round."""
     from kicksim.errors import UserError
 
     prec = getattr(args, "precision", None)
@@ -101,9 +102,8 @@ def check_precision_arguments(args) -> None:
         return
     if not 0 < prec < 1:
         raise UserError(f"--precision must be in (0, 1), got {prec:g}")
-    reps = getattr(args, "repeats", None) or 2
-    if args.max_repeats < reps:
-        raise UserError(f"--max-repeats ({args.max_repeats}) must be at least --repeats ({reps})")
+    if args.max_repeats < repeats:
+        raise UserError(f"--max-repeats ({args.max_repeats}) must be at least --repeats ({repeats})")
 
 
 def physics_kicks(surface: str, distances, headings, noises, repeats: int, seed: int, jobs: int,
@@ -164,7 +164,7 @@ def run(args) -> int:
     load_preset("surfaces", args.surface)
     if args.repeats < 2:
         raise UserError("--repeats must be at least 2")
-    check_precision_arguments(args)
+    check_precision_arguments(args, args.repeats)
     out_dir = Path("results") / "kick_models"
     out_dir.mkdir(parents=True, exist_ok=True)
     cal = stored_constants(args.surface)

@@ -82,7 +82,7 @@ def validate(args, *, quiet: bool = False) -> dict:
         reps = args.repeats or (DEFAULT_REPEATS if at == "grid" else DEFAULT_MIDPOINT_REPEATS)
         if reps < 2:
             raise UserError("--repeats must be at least 2")
-        check_precision_arguments(args)
+        check_precision_arguments(args, reps)
         held = physics_kicks(args.surface, dists, heads, noises, reps, args.seed, args.jobs,
                              f"kick_model_holdout{suffix}_{args.surface}",
                              out_dir / f"{args.surface}_holdout{suffix}.csv",
