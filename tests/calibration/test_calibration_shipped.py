@@ -40,7 +40,7 @@ def test_calibration_file_is_complete(surface):
 @pytest.mark.parametrize("surface", SURFACES)
 def test_kick_model_file_is_loadable_and_validated(surface):
     path = model_path_for(surface)
-    # about 30 bytes per kick; the shipped models hold up to 800 kicks per condition (--precision)
+    # about 23 bytes per kick (800-950 KB shipped); up to 800 kicks per condition (--precision)
     assert path.stat().st_size < 1_500_000
     doc = json.loads(path.read_text())
     assert doc["surface"] == surface and doc["n_kicks"] >= 300
