@@ -581,8 +581,11 @@ def landing_figure(run, ax=None):
 
 def calibration_figure(run, ax=None):
     """calibration: t = a ln(d) + b fitted to the run's kicks that moved the ball and stayed on
-    the carpet, with its 95% band, the per-time mean distances and the paper's law; one panel per
-    swept leg and heading (each with its own fit, as ``kicksim calibrate`` fits them), or one."""
+    the carpet, with its 95% band, the per-time mean distances and the paper's law. A run that
+    sweeps legs or headings gets one panel per leg and heading with the law as ``kicksim
+    calibrate`` fits and stores it (:func:`kicksim.calibration.plot.node_calibration_figure`: on
+    per-time means, slowed kicks at the fastest time); when a node cannot be fitted that way,
+    each panel gets a least-squares fit of its kicks; a run of one leg and heading, one panel."""
     from kicksim.calibration.fit import fit_kick_law
     from kicksim.calibration.plot import calibration_figure as draw
     from kicksim.errors import ConfigError
@@ -605,8 +608,24 @@ def calibration_figure(run, ax=None):
         for a in run.axes
         if a.key in ("kick.leg", "kick.heading_outside_deg") and len(a.values) > 1
     ]
-    groups = _facet_groups(used, node_axes)
     surface = run.config.get("kick", {}).get("surface", "")
+    if ax is None and node_axes and {"leg", "cmd_heading_deg"} <= set(used.columns):
+        # the laws as `kicksim calibrate` fits and stores them, per leg and heading
+        from kicksim.calibration.fit import fit_nodes
+        from kicksim.calibration.plot import node_calibration_figure
+
+        try:
+            nodes = fit_nodes(used)
+        except ValueError:  # a node without the times its law needs: fitted panel by panel
+            nodes = []
+        if nodes:
+            return node_calibration_figure(
+                nodes,
+                used,
+                title=f"{run.experiment}: kick laws on {surface}",
+                n_excluded=int((~moved).sum()),
+            )
+    groups = _facet_groups(used, node_axes)
     fits, problems = [], []
     for label, g in groups:
         try:

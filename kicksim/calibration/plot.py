@@ -12,7 +12,14 @@ from pathlib import Path
 
 import numpy as np
 
-from kicksim.calibration.fit import PAPER_A, PAPER_B, CalibrationFit, mean_band
+from kicksim.calibration.fit import (
+    PAPER_A,
+    PAPER_B,
+    CalibrationFit,
+    NodeFit,
+    effective_times,
+    mean_band,
+)
 
 
 def _readable_like_any_output(path) -> None:
@@ -50,10 +57,14 @@ def calibration_figure(
     title: str = "",
     n_excluded: int = 0,
     legend: bool = True,
+    fit_on_means: bool = False,
 ):
     """The kicks (t against achieved d), the mean achieved distance per commanded time with its
     95% t interval, the fitted law with the confidence band of its mean, and the paper's law.
-    Draws into ``ax`` (or a new Figure, with a caption) and returns the Figure; selects no backend."""
+    ``fit_on_means``: the fit was made on the per-time means of these kicks
+    (:func:`kicksim.calibration.fit.fit_on_time_means`: ``fit.n`` counts the times, not the
+    kicks). Draws into ``ax`` (or a new Figure, with a caption) and returns the Figure; selects
+    no backend."""
     import matplotlib.ticker
     from matplotlib.figure import Figure
 
@@ -65,6 +76,7 @@ def calibration_figure(
     hi_d = max(4.5, float(d.max()) * 1.1)
     grid = np.geomspace(lo_d, hi_d, 200)
     band_lo, band_hi = mean_band(fit, grid)
+    fit_n = f"{fit.n} means" if fit_on_means else f"{fit.n}"
 
     own = ax is None
     if own:
@@ -84,7 +96,7 @@ def calibration_figure(
         grid,
         fit.a * np.log(grid * 1000) + fit.b,
         color="tab:blue",
-        label=f"fit: t = {fit.a:.3f} ln d + {fit.b:.3f}  (R² {fit.r2:.3f}, n {fit.n})",
+        label=f"fit: t = {fit.a:.3f} ln d + {fit.b:.3f}  (R² {fit.r2:.3f}, n {fit_n})",
     )
     ax.plot(
         grid,
@@ -136,7 +148,7 @@ def calibration_figure(
         ax.text(
             0.97,
             0.97,
-            f"fit: t = {fit.a:.3f} ln d + {fit.b:.3f}\nR² {fit.r2:.3f}, n {fit.n}",
+            f"fit: t = {fit.a:.3f} ln d + {fit.b:.3f}\nR² {fit.r2:.3f}, n {fit_n}",
             transform=ax.transAxes,
             fontsize=7,
             ha="right",
@@ -151,9 +163,9 @@ def calibration_figure(
             else f"{min(per_time)}-{max(per_time)}"
         )
         caption = (
-            f"{fit.n} kicks that moved the ball at {len(times)} interpolation times "
+            f"{len(d)} kicks that moved the ball at {len(times)} interpolation times "
             f"({k} per time). Band: {fit.confidence:.0%} confidence interval of the fitted "
-            f"mean time (least squares of t on ln d); diamonds: mean distance per time "
+            f"mean time ({_fit_method(fit_on_means)}); diamonds: mean distance per time "
             f"with its 95% Student t interval."
         )
         fig.kicksim_caption = caption  # type: ignore[attr-defined]  # read by the report
@@ -165,6 +177,104 @@ def calibration_figure(
     return fig
 
 
+def _fit_method(fit_on_means: bool) -> str:
+    return (
+        "least squares of the per-time mean ln d on t; kicks the joints slowed count at the "
+        "fastest time"
+        if fit_on_means
+        else "least squares of t on ln d"
+    )
+
+
+def node_times(node: NodeFit, kicks) -> tuple[np.ndarray, np.ndarray]:
+    """(time, distance) of a node's kicks as its law was fitted to them: the swing time each kick
+    really took (:func:`kicksim.calibration.fit.effective_times`), counted at the node's fastest
+    time when shorter. ``kicks``: the kicks the fit used (columns of
+    :func:`kicksim.calibration.fit.fit_nodes`)."""
+    legs = kicks["leg"].astype(str).to_numpy()
+    sign = np.where(legs == "left", 1.0, -1.0)
+    h_out = np.round(kicks["cmd_heading_deg"].to_numpy(float) * sign, 6) + 0.0
+    sel = (legs == node.leg) & (h_out == node.heading_outside_deg)
+    t = np.maximum(effective_times(kicks)[sel], node.t_fastest_s)
+    return t, kicks["distance_m"].to_numpy(float)[sel]
+
+
+def node_calibration_figure(nodes: list[NodeFit], kicks, *, title: str = "", n_excluded: int = 0):
+    """One panel per leg (rows) and heading node (columns): the node's kicks at the times its law
+    was fitted to (:func:`node_times`), their per-time means, the node's law with the
+    confidence band of its mean, its fastest time and reach (dotted), and the paper's law.
+    Returns the Figure; selects no backend."""
+    import textwrap
+
+    from matplotlib.figure import Figure
+
+    legs = [leg for leg in ("left", "right") if any(n.leg == leg for n in nodes)]
+    ncols = max(sum(n.leg == leg for n in nodes) for leg in legs)
+    fig = Figure(figsize=(3.5 * ncols, 3.1 * len(legs) + 0.9), dpi=110, layout="constrained")
+    axes = np.atleast_2d(fig.subplots(len(legs), ncols, sharex=True, sharey=True, squeeze=False))
+    counts = []
+    for r, leg in enumerate(legs):
+        row = sorted((n for n in nodes if n.leg == leg), key=lambda n: n.heading_outside_deg)
+        for c in range(ncols):
+            ax = axes[r, c]
+            if c >= len(row):
+                ax.set_visible(False)
+                continue
+            n = row[c]
+            t, d = node_times(n, kicks)
+            counts.append(len(d))
+            calibration_figure(
+                n.fit,
+                t,
+                d,
+                ax=ax,
+                legend=False,
+                fit_on_means=True,
+                title=f"{leg} leg, {n.heading_outside_deg:+g}° to its outside",
+            )
+            reach = float(n.fit.distance_for(n.t_fastest_s))
+            ax.axhline(n.t_fastest_s, color="0.35", ls=":", lw=1)
+            ax.text(
+                0.03,
+                n.t_fastest_s - 0.012,
+                f"fastest {n.t_fastest_s:.3f} s, reach {reach:.2f} m",
+                transform=ax.get_yaxis_transform(),
+                fontsize=6.5,
+                va="top",
+                color="0.3",
+            )
+            ax.title.set_fontsize(8.5)
+            ax.xaxis.label.set_fontsize(7)
+            ax.yaxis.label.set_fontsize(7.5)
+            if c:
+                ax.set_ylabel("")
+            if r < len(legs) - 1:
+                ax.set_xlabel("")
+    fig.suptitle(title or "Kick laws per leg and heading", fontsize=11)
+    per = f"{min(counts)}" if min(counts) == max(counts) else f"{min(counts)}-{max(counts)}"
+    caption = (
+        f"{per} kicks per panel that moved the ball"
+        + (f" ({n_excluded} did not, left out)" if n_excluded else "")
+        + f"; each panel's law t = a ln(d) + b as stored in the calibration file, fitted by "
+        f"{_fit_method(True)}. Band: 95% confidence interval of the fitted mean time; diamonds: "
+        f"mean distance per time with its 95% Student t interval; dashed: the paper's law; "
+        f"dotted: the node's fastest swing, whose distance is the law's reach (longer commands "
+        f"get the fastest kick)."
+    )
+    fig.kicksim_caption = caption  # type: ignore[attr-defined]  # read by the report
+    fig.supxlabel("\n".join(textwrap.wrap(caption, 40 * ncols)), fontsize=7, ha="left", x=0.01)
+    return fig
+
+
+def plot_node_calibration(
+    nodes: list[NodeFit], kicks, path: str | Path, *, title: str = "", n_excluded: int = 0
+) -> Path:
+    """:func:`node_calibration_figure` written as a PNG (atomically)."""
+    return _save_figure(
+        node_calibration_figure(nodes, kicks, title=title, n_excluded=n_excluded), path
+    )
+
+
 def plot_calibration(
     fit: CalibrationFit,
     interpolation_time_s,
@@ -173,10 +283,16 @@ def plot_calibration(
     *,
     title: str = "",
     n_excluded: int = 0,
+    fit_on_means: bool = False,
 ) -> Path:
     """:func:`calibration_figure` written as a PNG (atomically)."""
     fig = calibration_figure(
-        fit, interpolation_time_s, distance_m, title=title, n_excluded=n_excluded
+        fit,
+        interpolation_time_s,
+        distance_m,
+        title=title,
+        n_excluded=n_excluded,
+        fit_on_means=fit_on_means,
     )
     return _save_figure(fig, path)
 

@@ -393,6 +393,8 @@ def _fit_kicks(
 ) -> int:
     from pathlib import Path
 
+    import numpy as np
+
     from kicksim.calibration.csvdata import check_fit
     from kicksim.calibration.fit import (
         MIN_POINTS,
@@ -401,7 +403,7 @@ def _fit_kicks(
         fit_nodes,
         fit_on_time_means,
     )
-    from kicksim.calibration.plot import plot_calibration
+    from kicksim.calibration.plot import plot_calibration, plot_node_calibration
     from kicksim.calibration.store import write_calibration, write_text_atomic
     from kicksim.errors import DataError, RunError
 
@@ -471,14 +473,34 @@ def _fit_kicks(
             path=_path(args.out),
             laws=nodes,
         )
-    plot = plot_calibration(
-        fit,
-        used["interpolation_time_s"],
-        used["distance_m"],
-        args.plot or out_dir / f"{surface}_fit.png",
-        title=f"Kick law on {surface} (physics)",
-        n_excluded=len(still),
-    )
+    plot_path = Path(args.plot or out_dir / f"{surface}_fit.png")
+    if nodes:  # the straight kicks the default law was fitted to, at the times it used
+        plot = plot_calibration(
+            fit,
+            np.maximum(effective_times(straight), t_fast),
+            straight["distance_m"],
+            plot_path,
+            title=f"Default kick law on {surface} (0 deg, both legs)",
+            n_excluded=len(still),
+            fit_on_means=True,
+        )
+        node_plot = plot_node_calibration(
+            nodes,
+            used,
+            plot_path.with_name(f"{plot_path.stem}_nodes.png"),
+            title=f"Kick laws per leg and heading on {surface} (physics)",
+            n_excluded=len(still),
+        )
+    else:
+        plot = plot_calibration(
+            fit,
+            used["interpolation_time_s"],
+            used["distance_m"],
+            plot_path,
+            title=f"Kick law on {surface} (physics)",
+            n_excluded=len(still),
+        )
+        node_plot = None
     if args.json:
         print(
             json.dumps(
@@ -507,7 +529,7 @@ def _fit_kicks(
             f"  {len(still)} kick(s) did not move the ball and {len(edge)} stopped at the carpet's "
             f"edge (recorded, left out of the fit); {len(failed)} failed"
         )
-    for p in (written, plot, kicks_csv):
+    for p in (written, plot, node_plot, kicks_csv):
         if p:
             _err(f"wrote {p}")
     return 0

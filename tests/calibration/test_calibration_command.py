@@ -155,6 +155,9 @@ def test_calibrate_surface_refits_and_writes_everything(stand_in, capsys, kicksi
     kicks = (stand_in.parent / "results" / "calibration" / "lab_carpet_kicks.csv").read_text()
     assert kicks.count("\n") == 321 and "False" in kicks
     assert (stand_in.parent / "results" / "calibration" / "lab_carpet_fit.png").is_file()
+    nodes_png = stand_in.parent / "results" / "calibration" / "lab_carpet_fit_nodes.png"
+    assert nodes_png.stat().st_size > 1000
+    assert "wrote results/calibration/lab_carpet_fit_nodes.png" in captured.err
 
 
 def test_verify_shows_refit_beats_stale_constants(stand_in, capsys):

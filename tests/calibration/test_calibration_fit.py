@@ -111,3 +111,49 @@ def test_band_contains_fit_and_widens_away_from_data():
 def test_bad_input_is_refused(t, d, msg):
     with pytest.raises(ValueError, match=msg):
         fit_kick_law(t, d)
+
+
+def _node_kicks(rng):
+    """Kicks of two legs at two headings each, from a known law per node; times below 0.15 s
+    give the 0.15 s kick (the joints' plateau: ``kick_motion_s`` 0.15)."""
+    import pandas as pd
+
+    laws = {("left", -10.0): (-0.17, 1.55), ("left", 20.0): (-0.2, 1.75)}
+    laws.update({("right", -10.0): (-0.18, 1.6), ("right", 20.0): (-0.19, 1.7)})
+    rows = []
+    for (leg, h_out), (a, b) in laws.items():
+        heading = h_out if leg == "left" else -h_out
+        for t in np.round(np.arange(0.05, 0.51, 0.05), 3):
+            swing = max(t, 0.15)
+            for _ in range(4):
+                d = math.exp((swing - b) / a) / 1000 * math.exp(rng.normal(0, 0.03))
+                rows.append((leg, heading, t, swing, d))
+    cols = ["leg", "cmd_heading_deg", "interpolation_time_s", "kick_motion_s", "distance_m"]
+    return laws, pd.DataFrame(rows, columns=cols)
+
+
+def test_node_figure_draws_each_node_law_at_the_times_it_was_fitted_to():
+    """`kicksim calibrate`'s per-node figure: one panel per leg and heading, each with that
+    node's stored law, and the kicks the joints slowed drawn at the node's fastest time (where
+    the fit counts them), not at their commanded time."""
+    from kicksim.calibration.fit import fit_nodes
+    from kicksim.calibration.plot import node_calibration_figure, node_times
+
+    laws, kicks = _node_kicks(np.random.default_rng(4))
+    nodes = fit_nodes(kicks)
+    fig = node_calibration_figure(nodes, kicks, title="t")
+    panels = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(panels) == len(nodes) == 4
+    ordered = sorted(nodes, key=lambda n: (n.leg, n.heading_outside_deg))
+    for ax, n in zip(panels, ordered, strict=True):
+        assert n.leg in ax.get_title() and f"{n.heading_outside_deg:+g}" in ax.get_title()
+        (law,) = [ln for ln in ax.get_lines() if ln.get_label().startswith("fit:")]
+        x, y = law.get_data()
+        assert np.allclose(y, n.fit.a * np.log(np.asarray(x) * 1000) + n.fit.b)
+        a_true, _ = laws[(n.leg, n.heading_outside_deg)]
+        assert abs(n.fit.a - a_true) < 0.02
+        t, d = node_times(n, kicks)
+        assert len(d) == 40 and t.min() == pytest.approx(n.t_fastest_s)
+        assert n.t_fastest_s == pytest.approx(0.15, abs=0.011)
+        (kick_dots,) = [c for c in ax.collections if c.get_label() == "kicks"]
+        assert kick_dots.get_offsets()[:, 1].min() == pytest.approx(n.t_fastest_s)
