@@ -17,6 +17,7 @@ The paper's constants: ``a = -0.215``, ``b = 1.824``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -326,6 +327,101 @@ def fit_nodes(kicks, *, confidence: float = 0.95) -> list[NodeFit]:
 
 
 # --- the side kick -----------------------------------------------------------------------------
+@dataclass(frozen=True)
+class ResponseSmoothness:
+    """How smoothly one node's mean distance follows the interpolation time, over the times above
+    its fastest (those the joints do not slow; kicks at one time are repeats).
+
+    - *Neighbouring times* (consecutive times of the sweep): ``n_pairs``, of which
+      ``n_pairs_beyond_spread`` have means differing by more than the larger of the two times'
+      standard deviations (issue 11's criterion); ``median_step_rel`` the median relative step of
+      the mean and ``median_cv`` the median coefficient of variation of the kicks at one time.
+      A response that follows the law steps by ``1 - exp(-dt / |a|)`` per ``dt``, so the
+      criterion measures the law's slope against the kick's scatter as much as roughness.
+    - *Jumps*: each interior time's mean ln d against the midpoint of its neighbours' (the second
+      difference), divided by its standard error from the kicks; ``n_jumps`` of the
+      ``n_interior`` times are beyond the 95 % Student t quantile (Welch-Satterthwaite degrees
+      of freedom; about 5 % of a smooth response, whose curvature over two steps is well below
+      the kicks' error), ``max_abs_z`` the largest ratio.
+    - ``n_rises`` of ``n_steps``: the mean rising from one time to the next.
+    """
+
+    leg: str
+    heading_outside_deg: float
+    n_pairs: int
+    n_pairs_beyond_spread: int
+    median_step_rel: float
+    median_cv: float
+    n_interior: int
+    n_jumps: int
+    max_abs_z: float
+    n_rises: int
+    n_steps: int
+
+    def document(self) -> dict:
+        return {
+            k: _finite_or_none(v) if isinstance(v, float) else v for k, v in asdict(self).items()
+        }
+
+
+JUMP_LEVEL = 0.95
+"""A second difference beyond its two-sided Student t interval at this level (Welch-Satterthwaite
+degrees of freedom: the standard error is estimated from a few kicks per time) counts as a jump;
+a smooth response has about 1 - JUMP_LEVEL of its interior times beyond."""
+
+
+def response_smoothness(kicks, nodes: list[NodeFit]) -> list[ResponseSmoothness]:
+    """:class:`ResponseSmoothness` of each node, from the kicks :func:`fit_nodes` fitted it to
+    (times with at least two kicks that moved the ball)."""
+    from scipy import stats
+
+    legs = kicks["leg"].astype(str).to_numpy()
+    sign = np.where(legs == "left", 1.0, -1.0)
+    h_out = np.round(kicks["cmd_heading_deg"].to_numpy(float) * sign, 6) + 0.0
+    t_all = np.round(kicks["interpolation_time_s"].to_numpy(float), 9)
+    d_all = kicks["distance_m"].to_numpy(float)
+    out = []
+    for n in nodes:
+        sel = (legs == n.leg) & (h_out == n.heading_outside_deg) & (t_all > n.t_fastest_s + 1e-9)
+        times = np.unique(t_all[sel])
+        groups = [d_all[sel & (t_all == t)] for t in times]
+        groups = [g for g in groups if g.size >= 2 and np.all(g > 0)]
+        mean = np.array([g.mean() for g in groups])
+        sd = np.array([g.std(ddof=1) for g in groups])
+        ln_mean = np.array([np.log(g).mean() for g in groups])
+        ln_u = np.array([np.log(g).var(ddof=1) / g.size for g in groups])  # se^2 of ln_mean
+        dof = np.array([g.size - 1 for g in groups], dtype=float)
+        steps = np.abs(np.diff(mean))
+        beyond = int((steps > np.maximum(sd[:-1], sd[1:])).sum()) if mean.size > 1 else 0
+        z, jumps = [], 0
+        for i in range(1, mean.size - 1):
+            u = ln_u[i - 1 : i + 2] * np.array([0.25, 1.0, 0.25])  # weights of the difference
+            if u.sum() <= 0:
+                continue
+            zi = (ln_mean[i] - 0.5 * (ln_mean[i - 1] + ln_mean[i + 1])) / math.sqrt(u.sum())
+            # Welch-Satterthwaite degrees of freedom of the three times' variance estimates
+            df = u.sum() ** 2 / float((u**2 / dof[i - 1 : i + 2]).sum())
+            z.append(zi)
+            jumps += abs(zi) > stats.t.ppf(0.5 + JUMP_LEVEL / 2, df)
+        z_arr = np.abs(np.array(z))
+        out.append(
+            ResponseSmoothness(
+                leg=n.leg,
+                heading_outside_deg=n.heading_outside_deg,
+                n_pairs=max(mean.size - 1, 0),
+                n_pairs_beyond_spread=beyond,
+                median_step_rel=float(np.median(steps / mean[:-1])) if mean.size > 1 else math.nan,
+                median_cv=float(np.median(sd / mean)) if mean.size else math.nan,
+                n_interior=int(z_arr.size),
+                n_jumps=int(jumps),
+                max_abs_z=float(z_arr.max()) if z_arr.size else math.nan,
+                n_rises=int((np.diff(mean) >= 0).sum()),
+                n_steps=max(mean.size - 1, 0),
+            )
+        )
+    return out
+
+
 @dataclass(frozen=True)
 class SideNodeFit:
     """The side kick's law of one leg: the distance law (:class:`NodeFit`) and the heading bias,

@@ -184,6 +184,35 @@ def _print_nodes(nodes) -> None:
         )
 
 
+def _print_smoothness(smooth) -> None:
+    """The distance response's smoothness over the nodes (:func:`response_smoothness`)."""
+    import numpy as np
+
+    from kicksim.calibration.fit import JUMP_LEVEL
+
+    if not smooth:
+        return
+    pairs = sum(x.n_pairs for x in smooth)
+    beyond = sum(x.n_pairs_beyond_spread for x in smooth)
+    interior = sum(x.n_interior for x in smooth)
+    jumps = sum(x.n_jumps for x in smooth)
+    steps = sum(x.n_steps for x in smooth)
+    rises = sum(x.n_rises for x in smooth)
+    step = np.nanmedian([x.median_step_rel for x in smooth])
+    cv = np.nanmedian([x.median_cv for x in smooth])
+    zmax = np.nanmax([x.max_abs_z for x in smooth]) if interior else float("nan")
+    print(
+        f"distance response over the times above each node's fastest ({len(smooth)} nodes):\n"
+        f"  neighbouring times: means differ by more than the kicks' sd in {beyond} of {pairs} "
+        f"pairs (median step {step:.1%}, median sd {cv:.1%} of the distance; the law's own step "
+        f"is 1 - exp(-dt/|a|))\n"
+        f"  jumps: second difference of the mean ln d beyond its {JUMP_LEVEL:.0%} t interval at "
+        f"{jumps} of {interior} interior times (about {1 - JUMP_LEVEL:.0%} of a smooth "
+        f"response), largest {zmax:.1f} standard errors; the mean rises at {rises} of "
+        f"{steps} steps"
+    )
+
+
 def _check_surface(name: str | None, flag: str) -> str:
     from kicksim.errors import UserError
     from kicksim.paths import check_name, load_preset
@@ -402,6 +431,7 @@ def _fit_kicks(
         fit_kick_law,
         fit_nodes,
         fit_on_time_means,
+        response_smoothness,
     )
     from kicksim.calibration.plot import plot_calibration, plot_node_calibration
     from kicksim.calibration.store import write_calibration, write_text_atomic
@@ -462,6 +492,7 @@ def _fit_kicks(
                 f"{where}: the law of the {n.leg} leg at {n.heading_outside_deg:g} deg is "
                 f"not finite (a = {n.fit.a}, b = {n.fit.b}); nothing written"
             )
+    smooth = response_smoothness(used, nodes) if nodes else []
     written = None
     if not args.no_write:
         written = write_calibration(
@@ -513,6 +544,7 @@ def _fit_kicks(
                         n_at_carpet_edge=int(len(edge)),
                         written=str(written) if written else None,
                         laws=[n.document() for n in nodes],
+                        smoothness=[x.document() for x in smooth],
                     )
                 ),
                 indent=2,
@@ -525,6 +557,7 @@ def _fit_kicks(
         )
         if nodes:
             _print_nodes(nodes)
+            _print_smoothness(smooth)
         print(
             f"  {len(still)} kick(s) did not move the ball and {len(edge)} stopped at the carpet's "
             f"edge (recorded, left out of the fit); {len(failed)} failed"

@@ -157,3 +157,51 @@ def test_node_figure_draws_each_node_law_at_the_times_it_was_fitted_to():
         assert n.t_fastest_s == pytest.approx(0.15, abs=0.011)
         (kick_dots,) = [c for c in ax.collections if c.get_label() == "kicks"]
         assert kick_dots.get_offsets()[:, 1].min() == pytest.approx(n.t_fastest_s)
+
+
+def _law_kicks(times, a=-0.17, b=1.6, cv=0.05, kicks=4, bump=None, seed=5):
+    """Kicks of one node (left leg, 0 deg) from an exact law with lognormal scatter; ``bump``:
+    (time, factor) multiplies that time's distances."""
+    import pandas as pd
+
+    rng = np.random.default_rng(seed)
+    rows = []
+    for t in times:
+        f = bump[1] if bump is not None and abs(t - bump[0]) < 1e-9 else 1.0
+        for d in np.exp((t - b) / a) / 1000 * np.exp(rng.normal(0, cv, kicks)) * f:
+            rows.append(("left", 0.0, float(t), float(t), float(d)))
+    cols = ["leg", "cmd_heading_deg", "interpolation_time_s", "kick_motion_s", "distance_m"]
+    return pd.DataFrame(rows, columns=cols)
+
+
+def test_smoothness_of_an_exact_law_shows_the_law_step_and_few_jumps():
+    """A response that follows the law exactly: every neighbouring pair differs by the law's own
+    step (1 - exp(-dt / |a|)), more than the 5 % scatter, and about 5 % of the interior times
+    count as jumps (the Welch t quantile; the normal's 1.96 would count about 9 % with 4 kicks
+    per time)."""
+    from kicksim.calibration.fit import fit_nodes, response_smoothness
+
+    times = np.round(np.arange(0.05, 0.5, 0.002), 4)
+    kicks = _law_kicks(times, cv=0.05)
+    (sm,) = response_smoothness(kicks, fit_nodes(kicks))
+    # the times above the node's fastest (the plateau test may take the first few)
+    assert sm.n_pairs == sm.n_steps == sm.n_interior + 1 >= len(times) - 10
+    assert sm.median_cv == pytest.approx(0.05, rel=0.2)
+    assert 0.02 * sm.n_interior <= sm.n_jumps <= 0.075 * sm.n_interior
+    # 0.02 s apart (the calibration sweep's grid), the law's 11 % step beats the 5 % scatter
+    coarse = _law_kicks(np.round(np.arange(0.18, 0.51, 0.02), 3), cv=0.05)
+    (sm,) = response_smoothness(coarse, fit_nodes(coarse))
+    assert sm.median_step_rel == pytest.approx(1 - math.exp(-0.02 / 0.17), rel=0.25)
+    assert sm.n_pairs_beyond_spread >= 0.8 * sm.n_pairs and sm.n_rises == 0
+
+
+def test_smoothness_finds_a_jump_and_a_rise():
+    from kicksim.calibration.fit import fit_nodes, response_smoothness
+
+    times = np.round(np.arange(0.18, 0.51, 0.02), 3)
+    smooth = _law_kicks(times, cv=0.03)
+    bumped = _law_kicks(times, cv=0.03, bump=(0.3, 1.4))  # the 0.30 s kick rolls 40 % further
+    (a,) = response_smoothness(smooth, fit_nodes(smooth))
+    (b,) = response_smoothness(bumped, fit_nodes(bumped))
+    assert b.n_jumps >= a.n_jumps + 1 and b.max_abs_z > 5 > a.max_abs_z
+    assert b.n_rises == a.n_rises + 1  # 0.28 -> 0.30 s: the mean rises with the time
