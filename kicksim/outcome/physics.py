@@ -51,6 +51,7 @@ def shared_world(surface: str, variant: str, config: KickEngineConfig):
             weld=ARM_POSE,
             ball_contact_stiffness_npm=config.ball_contact_stiffness_npm,
             ball_contact_damping_nspm=config.ball_contact_damping_nspm,
+            robot_contact_processing_threshold_m=config.robot_contact_processing_threshold_m,
         )
         prepare_world(w, KickPlanner(config, variant))
         _WORLDS[key] = w

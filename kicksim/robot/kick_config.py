@@ -151,6 +151,19 @@ class KickEngineConfig:
     """Contact damping of the ball (N s/m) with ``ball_contact_stiffness_npm``: 5 is about 11 %
     of critical (2 sqrt(k m) = 47 N s/m at 1e4 N/m), a restitution of about 0.7 for the
     spring-damper alone, close to the 0.72 foot-ball restitution product."""
+    robot_contact_processing_threshold_m: float | None = 0.001
+    """Contact points of the robot's links reach the constraint solver only once they are this
+    close (m; PyBullet's ``contactProcessingThreshold``). None: Bullet's default, every point of
+    a contact manifold, which keeps points up to the contact breaking distance: the standing
+    robot's manifolds hold 11-12 points, 3-5 of them the toe cylinders' (which start
+    ``TOE_LIFT`` = 4 mm above the sole so as never to meet the carpet) hovering 2.4-2.7 mm
+    above it, each a speculative constraint the solver works on at every step. At 1 mm those
+    are left out and a physics step costs 13 % fewer instructions; the soles' own points (on the
+    carpet or within 1 mm of it) stay, so the stance is unchanged: the swing foot reaches its
+    Align point as closely (median 1.73 mm, 40 kicks) and 92 of 96 kicks over the envelope at
+    1 cm noise are bit-identical, the others within 1.5 % in distance. At 0 the points the soles
+    are about to touch go too: faster again, but the Align point is missed by 2.64 mm (median)
+    and single kicks move by up to 38 %."""
     ramp_targets: bool = True
     """Move each joint target linearly from the last tick's target to this tick's over the
     physics steps of a control tick (held targets make the foot's speed saw-tooth at 100 Hz, so
@@ -219,6 +232,7 @@ ROUGH_KICK_OPTIONS = {
     "ball_contact_stiffness_npm": 0.0,
     "ball_contact_damping_nspm": 0.0,
     "reuse_prefix": True,
+    "robot_contact_processing_threshold_m": None,
 }
 """The engine before its distance response was smoothed (issue 11; docs/kick_engine.md "The
 distance response"): cosine swing capped joint by joint, targets held over a control tick, one

@@ -269,6 +269,7 @@ class World:
         solver_iterations: int = 30,
         ball_contact_stiffness_npm: float = 0.0,
         ball_contact_damping_nspm: float = 0.0,
+        robot_contact_processing_threshold_m: float | None = None,
     ):
         self.surface = surface
         self.variant = variant
@@ -372,6 +373,16 @@ class World:
                 restitution=surface.foot_restitution,
                 physicsClientId=cid,
             )
+        if robot_contact_processing_threshold_m is not None:
+            # contacts of the robot's links (with the carpet and the ball) reach the solver only
+            # once they are this close (KickEngineConfig.robot_contact_processing_threshold_m)
+            for i in range(-1, p.getNumJoints(body, physicsClientId=cid)):
+                p.changeDynamics(
+                    body,
+                    i,
+                    contactProcessingThreshold=robot_contact_processing_threshold_m,
+                    physicsClientId=cid,
+                )
         self._ball_inertia = inertia
         self._torso_mass = p.getDynamicsInfo(body, -1, physicsClientId=cid)[0]
         self._saved: int | None = None

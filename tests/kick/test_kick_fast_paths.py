@@ -272,3 +272,33 @@ def test_default_fast_swing_meets_the_ball_centred_without_correction(leg, headi
     ball = default_ball_position(cfg, leg, h)
     raw = KickPlanner(cfg.with_options(aim_correction=False)).plan(ball, h, leg, 0.07)
     assert abs(KickPlanner(cfg).contact_offset(raw, ball)) < 1e-3
+
+
+@pytest.mark.sim
+def test_hovering_toe_contacts_left_out_of_the_solver_change_no_stance():
+    """``robot_contact_processing_threshold_m`` (1 mm) keeps the toe cylinders' points, which
+    hover 2.4-2.7 mm above the carpet, out of the solver: the stance is Bullet's default one, so
+    the swing foot reaches its Align point as closely and the kick goes as far (at 0 the soles'
+    nearly touching points go too, and the foot misses its Align point by more)."""
+    from kicksim.outcome.physics import PhysicsKickModel
+    from kicksim.robot.kick_config import kick_point_offset
+
+    def kick(threshold):
+        model = PhysicsKickModel(
+            calibration=(-0.215, 1.824),
+            engine={"robot_contact_processing_threshold_m": threshold},
+        )
+        r = model.sample(
+            KickCommand(1.0, 0.0, leg="right", interpolation_time_s=0.4),
+            KickContext(),
+            np.random.default_rng(1),
+        )
+        plan, ex = model.last_plan, model.last_execution
+        T = ex.swing_sole_at_end["align"]
+        point = T[:2, 3] + T[:2, :2] @ kick_point_offset(plan.leg, plan.heading_rad)
+        return r.distance_m, 1000 * float(np.linalg.norm(point - plan.align_point))
+
+    (d_all, e_all), (d_1mm, e_1mm), (_, e_0) = kick(None), kick(0.001), kick(0.0)
+    assert KickEngineConfig().robot_contact_processing_threshold_m == 0.001
+    assert d_1mm == pytest.approx(d_all, rel=0.02) and e_1mm == pytest.approx(e_all, abs=0.2)
+    assert e_0 > e_all + 0.5
