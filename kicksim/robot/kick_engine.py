@@ -9,6 +9,7 @@ The configuration and the kick geometry are in :mod:`kicksim.robot.kick_config`,
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field, replace
 from typing import Protocol
@@ -441,26 +442,27 @@ def _simulate_tick(
     robot/ball touch."""
     robot = world.robot
     ramp = isinstance(targets, tuple)
-    if not ramp:
+    if ramp:  # the targets of all the substeps at once (the same numbers as one at a time)
+        prev, cur = targets
+        ramped = (prev + (cur - prev) * _ramp_fractions(n_sub)).tolist()
+    else:
         robot.command(idx, targets, forces, gains, speeds, feedforward)
     dt_sub = CONTROL_PERIOD_S / n_sub
     t_sub = t
     for j in range(1, n_sub + 1):
         if ramp:
-            prev, cur = targets
-            robot.command(
-                idx,
-                (prev + (cur - prev) * (j / n_sub)).tolist(),
-                forces,
-                gains,
-                speeds,
-                feedforward,
-            )
+            robot.command(idx, ramped[j - 1], forces, gains, speeds, feedforward)
         world.step()
         t_sub += dt_sub
         if watch:
             touched_t = _watch_ball(world, robot, out, count_contact, touched_t, t_sub)
     return touched_t
+
+
+@functools.cache
+def _ramp_fractions(n_sub: int) -> np.ndarray:
+    """The column (j / n_sub for j = 1..n_sub) of a control tick's ramped targets."""
+    return (np.arange(1, n_sub + 1) / n_sub)[:, None]
 
 
 def _stands_still(world: KickWorld) -> bool:
