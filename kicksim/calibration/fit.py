@@ -295,14 +295,20 @@ def effective_times(kicks) -> np.ndarray:
     return t
 
 
+def node_keys(kicks) -> tuple[np.ndarray, np.ndarray]:
+    """Each kick's node: (leg, commanded heading to the leg's outside in degrees, rounded to
+    1e-6 and never -0), from the columns ``leg`` and ``cmd_heading_deg``."""
+    legs = kicks["leg"].astype(str).to_numpy()
+    sign = np.where(legs == "left", 1.0, -1.0)
+    return legs, np.round(kicks["cmd_heading_deg"].to_numpy(float) * sign, 6) + 0.0
+
+
 def fit_nodes(kicks, *, confidence: float = 0.95) -> list[NodeFit]:
     """One :class:`NodeFit` per (leg, heading to its outside) in a table of kicks with columns
     ``leg``, ``cmd_heading_deg``, ``interpolation_time_s``, ``distance_m`` and optionally
     ``kick_motion_s`` (the kicks to use). Each node's fastest time is the shortest swing its
     kicks took, or the end of the plateau the data show (:func:`plateau_end_s`)."""
-    legs = kicks["leg"].astype(str).to_numpy()
-    sign = np.where(legs == "left", 1.0, -1.0)
-    h_out = np.round(kicks["cmd_heading_deg"].to_numpy(float) * sign, 6) + 0.0  # no -0
+    legs, h_out = node_keys(kicks)
     t_all = effective_times(kicks)
     d_all = kicks["distance_m"].to_numpy(float)
     out = []
@@ -375,9 +381,7 @@ def response_smoothness(kicks, nodes: list[NodeFit]) -> list[ResponseSmoothness]
     (times with at least two kicks that moved the ball)."""
     from scipy import stats
 
-    legs = kicks["leg"].astype(str).to_numpy()
-    sign = np.where(legs == "left", 1.0, -1.0)
-    h_out = np.round(kicks["cmd_heading_deg"].to_numpy(float) * sign, 6) + 0.0
+    legs, h_out = node_keys(kicks)
     t_all = np.round(kicks["interpolation_time_s"].to_numpy(float), 9)
     d_all = kicks["distance_m"].to_numpy(float)
     out = []

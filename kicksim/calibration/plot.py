@@ -19,6 +19,7 @@ from kicksim.calibration.fit import (
     NodeFit,
     effective_times,
     mean_band,
+    node_keys,
 )
 
 
@@ -191,9 +192,7 @@ def node_times(node: NodeFit, kicks) -> tuple[np.ndarray, np.ndarray]:
     really took (:func:`kicksim.calibration.fit.effective_times`), counted at the node's fastest
     time when shorter. ``kicks``: the kicks the fit used (columns of
     :func:`kicksim.calibration.fit.fit_nodes`)."""
-    legs = kicks["leg"].astype(str).to_numpy()
-    sign = np.where(legs == "left", 1.0, -1.0)
-    h_out = np.round(kicks["cmd_heading_deg"].to_numpy(float) * sign, 6) + 0.0
+    legs, h_out = node_keys(kicks)
     sel = (legs == node.leg) & (h_out == node.heading_outside_deg)
     t = np.maximum(effective_times(kicks)[sel], node.t_fastest_s)
     return t, kicks["distance_m"].to_numpy(float)[sel]
