@@ -295,6 +295,12 @@ def effective_times(kicks) -> np.ndarray:
     return t
 
 
+def fitted_times(kicks, t_fastest_s: float) -> np.ndarray:
+    """The times a law is fitted at (what :func:`fit_on_time_means` does to the times it is
+    given): each kick's :func:`effective_times`, those shorter than ``t_fastest_s`` counted there."""
+    return np.maximum(effective_times(kicks), t_fastest_s)
+
+
 def node_keys(kicks) -> tuple[np.ndarray, np.ndarray]:
     """Each kick's node: (leg, commanded heading to the leg's outside in degrees, rounded to
     1e-6 and never -0), from the columns ``leg`` and ``cmd_heading_deg``."""

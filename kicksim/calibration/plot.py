@@ -17,7 +17,7 @@ from kicksim.calibration.fit import (
     PAPER_B,
     CalibrationFit,
     NodeFit,
-    effective_times,
+    fitted_times,
     mean_band,
     node_keys,
 )
@@ -194,7 +194,7 @@ def node_times(node: NodeFit, kicks) -> tuple[np.ndarray, np.ndarray]:
     :func:`kicksim.calibration.fit.fit_nodes`)."""
     legs, h_out = node_keys(kicks)
     sel = (legs == node.leg) & (h_out == node.heading_outside_deg)
-    t = np.maximum(effective_times(kicks)[sel], node.t_fastest_s)
+    t = fitted_times(kicks, node.t_fastest_s)[sel]
     return t, kicks["distance_m"].to_numpy(float)[sel]
 
 

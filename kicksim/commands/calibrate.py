@@ -422,8 +422,6 @@ def _fit_kicks(
 ) -> int:
     from pathlib import Path
 
-    import numpy as np
-
     from kicksim.calibration.csvdata import check_fit
     from kicksim.calibration.fit import (
         MIN_POINTS,
@@ -431,6 +429,7 @@ def _fit_kicks(
         fit_kick_law,
         fit_nodes,
         fit_on_time_means,
+        fitted_times,
         response_smoothness,
     )
     from kicksim.calibration.plot import plot_calibration, plot_node_calibration
@@ -508,7 +507,7 @@ def _fit_kicks(
     if nodes:  # the straight kicks the default law was fitted to, at the times it used
         plot = plot_calibration(
             fit,
-            np.maximum(effective_times(straight), t_fast),
+            fitted_times(straight, t_fast),
             straight["distance_m"],
             plot_path,
             title=f"Default kick law on {surface} (0 deg, both legs)",

@@ -562,22 +562,7 @@ def format_summary(
     metrics = list(dict.fromkeys(summary["metric"]))
     if headline:
         metrics = [m for m in metrics if m in headline] or metrics
-    fixed = {
-        "condition_id",
-        "metric",
-        "statistic",
-        "given",
-        "denominator",
-        "n",
-        "estimate",
-        "ci_low",
-        "ci_high",
-        "method",
-        "mcse",
-        "note",
-        "trials",
-        "failed",
-    }
+    fixed = {"condition_id", *SUMMARY_COLUMNS}  # everything but the swept keys
     sweep_cols = [c for c in summary.columns if c not in fixed]
     first = summary.groupby("condition_id", sort=True).first()
     failed = int(first["failed"].sum())
