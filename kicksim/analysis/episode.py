@@ -114,7 +114,7 @@ def trace_game_trial(params: dict, streams) -> tuple[dict, EpisodeTrace]:
     ep = GameEpisode(params, streams, kick_model=build_kick_model(params["kick_model"]))
     trace = EpisodeTrace()
     sink: dict[str, Any] = {}
-    ep.perception = _PerceptionRecorder(ep.perception, sink)  # type: ignore[assignment]  # a recording proxy
+    ep.perception = _PerceptionRecorder(ep.perception, sink)  # a recording proxy
     ep.strategy = _StrategyRecorder(ep.strategy, sink, trace)
     res = ep.run()
     trace.events = list(res.events)

@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from kicksim.core.geometry import Pose2D
+from kicksim.toolkit.pickling import reduce_dataclass
 
 
 @dataclass(frozen=True)
@@ -33,6 +34,9 @@ class PoseBelief:
         """Root of the mean position variance (m)."""
         return math.sqrt(max(0.0, 0.5 * float(self.cov[0, 0] + self.cov[1, 1])))
 
+    def __reduce__(self):  # pickles compiled too (kicksim.toolkit.pickling)
+        return reduce_dataclass(self)
+
 
 @dataclass(frozen=True)
 class OpponentEstimate:
@@ -41,3 +45,6 @@ class OpponentEstimate:
     x: float
     y: float
     seen_at_s: float
+
+    def __reduce__(self):  # pickles compiled too (kicksim.toolkit.pickling)
+        return reduce_dataclass(self)

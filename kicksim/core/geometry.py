@@ -10,6 +10,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from kicksim.toolkit.pickling import reduce_dataclass
+
 
 def wrap_angle(a):
     """Wrap an angle (float, or array of angles) to [-pi, pi)."""
@@ -50,3 +52,6 @@ class Pose2D:
     def bearing_to(self, wx: float, wy: float) -> float:
         """Bearing (rad, relative to the heading) of a world point."""
         return wrap_angle(math.atan2(wy - self.y, wx - self.x) - self.theta)
+
+    def __reduce__(self):  # pickles compiled too (kicksim.toolkit.pickling)
+        return reduce_dataclass(self)

@@ -46,6 +46,7 @@ from dataclasses import asdict, dataclass, field
 from typing import Any, NamedTuple
 
 from kicksim.core.field import Field
+from kicksim.toolkit.pickling import reduce_dataclass
 from kicksim.toolkit.schema import config_fields, param
 
 _new = tuple.__new__  # builds a NamedTuple without its Python-level __new__
@@ -203,6 +204,9 @@ class RegionParams:
             v = getattr(self, attr)
             out[key] = math.degrees(v) if key.endswith("_deg") else v
         return out
+
+    def __reduce__(self):  # pickles compiled too (kicksim.toolkit.pickling)
+        return reduce_dataclass(self)
 
 
 CONFIG_KEYS: dict[str, tuple[str, Callable[[Any], Any]]] = {
@@ -514,3 +518,6 @@ class KickRegion:
         if gap_l >= gap_r:
             return _new(Gaps, (bl, br, best, gap_l, gap_r, mid_l, mid_r, "left"))
         return _new(Gaps, (bl, br, best, gap_r, gap_l, mid_r, mid_l, "right"))
+
+    def __reduce__(self):  # pickles compiled too (kicksim.toolkit.pickling)
+        return reduce_dataclass(self)

@@ -761,7 +761,9 @@ class GameEpisode:
         self.walk = walk
         self.perc = perc
         self.walker = Walker(walk)
-        self.perception = Perception(self.field, perc)
+        # typed loosely: the replay (kicksim.analysis.episode) swaps in a recording proxy, which
+        # compiled code (kicksim/compiled.py) would otherwise refuse as not a Perception
+        self.perception: Any = Perception(self.field, perc)
         self.kick_model = (
             kick_model if kick_model is not None else build_kick_model(params["kick_model"])
         )

@@ -76,6 +76,7 @@ from kicksim.core.geometry import Pose2D, wrap_angle
 from kicksim.errors import ConfigError
 from kicksim.scenarios.perception import Detection, PerceptionParams
 from kicksim.scenarios.walking import WalkParams
+from kicksim.toolkit.pickling import reduce_dataclass
 from kicksim.toolkit.schema import config_fields, did_you_mean, param, section_from
 
 MODES = ("ukf", "oracle", "fixed")
@@ -94,6 +95,7 @@ def clutter_density_of(perception: PerceptionParams) -> float:
 
 
 _DEFAULT_PERCEPTION = PerceptionParams()
+_DEFAULT_WALK = WalkParams()  # defaults read from instances (a compiled class has no field values)
 
 
 @dataclass(frozen=True)
@@ -164,14 +166,14 @@ class LocalizationParams:
     process_floor_m: float = 1e-4
     process_floor_deg: float = 0.005
     # the filter's model of the walk and the sensors
-    odometry_noise_rel: float = WalkParams.odometry_noise_rel
-    odometry_turn_noise_rel: float = WalkParams.odometry_turn_noise_rel
-    odometry_drift_deg: float = WalkParams.odometry_drift_deg
-    odometry_stride_m: float = WalkParams.odometry_stride_m
-    odometry_stride_turn_deg: float = WalkParams.odometry_stride_turn_deg
-    range_noise_rel: float = PerceptionParams.range_noise_rel
-    range_noise_min_m: float = PerceptionParams.range_noise_min_m
-    bearing_noise_deg: float = PerceptionParams.bearing_noise_deg
+    odometry_noise_rel: float = _DEFAULT_WALK.odometry_noise_rel
+    odometry_turn_noise_rel: float = _DEFAULT_WALK.odometry_turn_noise_rel
+    odometry_drift_deg: float = _DEFAULT_WALK.odometry_drift_deg
+    odometry_stride_m: float = _DEFAULT_WALK.odometry_stride_m
+    odometry_stride_turn_deg: float = _DEFAULT_WALK.odometry_stride_turn_deg
+    range_noise_rel: float = _DEFAULT_PERCEPTION.range_noise_rel
+    range_noise_min_m: float = _DEFAULT_PERCEPTION.range_noise_min_m
+    bearing_noise_deg: float = _DEFAULT_PERCEPTION.bearing_noise_deg
     clutter_test: bool = param(
         True,
         "also reject a detection that is more likely a false positive (perception's rate) than the associated landmark",
@@ -201,6 +203,9 @@ class LocalizationParams:
 
     def to_params(self) -> dict:
         return asdict(self)
+
+    def __reduce__(self):  # pickles compiled too (kicksim.toolkit.pickling)
+        return reduce_dataclass(self)
 
 
 LOCALIZATION_SECTION = section_from(

@@ -31,6 +31,7 @@ import numpy as np
 
 from kicksim.core.field import Field, Landmark
 from kicksim.core.geometry import Pose2D, wrap_angle
+from kicksim.toolkit.pickling import reduce_dataclass
 from kicksim.toolkit.schema import param, params_from, section_from
 
 _TWO_PI = 2.0 * math.pi
@@ -134,6 +135,9 @@ class PerceptionParams:
         d["landmark_kinds"] = list(self.landmark_kinds)
         return d
 
+    def __reduce__(self):  # pickles compiled too (kicksim.toolkit.pickling)
+        return reduce_dataclass(self)
+
 
 PERCEPTION_SECTION = section_from(
     PerceptionParams,
@@ -160,6 +164,9 @@ class Detection:
     def local_xy(self) -> tuple[float, float]:
         """The detection as a point in the robot frame."""
         return self.range_m * math.cos(self.bearing_rad), self.range_m * math.sin(self.bearing_rad)
+
+    def __reduce__(self):  # pickles compiled too (kicksim.toolkit.pickling)
+        return reduce_dataclass(self)
 
 
 class GeneratorDraws:

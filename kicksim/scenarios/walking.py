@@ -40,6 +40,7 @@ from dataclasses import asdict, dataclass, fields
 import numpy as np
 
 from kicksim.core.geometry import Pose2D, angle_diff
+from kicksim.toolkit.pickling import reduce_dataclass
 from kicksim.toolkit.schema import param, params_from, section_from
 
 _TWO_PI = 2.0 * math.pi
@@ -185,6 +186,9 @@ class WalkParams:
 
     def to_params(self) -> dict:
         return asdict(self)
+
+    def __reduce__(self):  # pickles compiled too (kicksim.toolkit.pickling)
+        return reduce_dataclass(self)
 
 
 WALKING_SECTION = section_from(

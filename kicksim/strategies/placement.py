@@ -33,6 +33,7 @@ import math
 from dataclasses import dataclass
 
 from kicksim.robot.envelope import BallEnvelope, nominal_spot, shipped_envelope, within
+from kicksim.toolkit.pickling import reduce_dataclass
 
 PLACEMENT_MODES = ("envelope", "spot")
 
@@ -51,6 +52,9 @@ class Placement:
             )
         if not (math.isfinite(self.margin_m) and self.margin_m >= 0.0):
             raise ValueError(f"placement margin must be finite and >= 0, got {self.margin_m!r}")
+
+    def __reduce__(self):  # pickles compiled too (kicksim.toolkit.pickling)
+        return reduce_dataclass(self)
 
 
 def _clamp_into(v: float, lo: float, hi: float) -> float:
