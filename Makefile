@@ -8,15 +8,24 @@ MAIN_EXPERIMENT ?= experiments/game_vs_challenge.toml
 
 .PHONY: run test test-fast bench lint format typecheck notebooks readme-figure clean
 
-$(VENV)/.installed: pyproject.toml
+# the game loop's modules, compiled at install (kicksim/compiled.py): an edit to one reinstalls,
+# which compiles it again (until then kicksim runs all of them from source, and warns)
+COMPILED_SOURCES := $(shell sed -n 's/^    "kicksim\.\([a-z_.]*\)",$$/\1/p' kicksim/compiled.py | sed 's|\.|/|g; s|^|kicksim/|; s|$$|.py|')
+
+# installs kicksim editable; setup.py compiles the game loop with mypyc when it can (a C compiler;
+# about 2 minutes), KICKSIM_COMPILE=0 skips that (the same numbers, slower)
+$(VENV)/.installed: pyproject.toml setup.py kicksim/compiled.py $(COMPILED_SOURCES)
 	@$(PYTHON) -c 'import sys; assert sys.version_info[:2] == (3, 11), "kicksim needs Python 3.11 (pybullet wheels stop at 3.11); set PYTHON=/path/to/python3.11"'
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet -e .
+	@$(BIN)/python -c 'from kicksim.compiled import compiled_status as s; print("kicksim game loop:", s())'
 	@touch $@
 
+# the dev extras without reinstalling kicksim (which would compile it again)
 $(VENV)/.installed-dev: $(VENV)/.installed
-	$(BIN)/python -m pip install --quiet -e '.[dev]'
+	$(BIN)/python -c 'import tomllib; print("\n".join(tomllib.load(open("pyproject.toml", "rb"))["project"]["optional-dependencies"]["dev"]))' > $(VENV)/dev-requirements.txt
+	$(BIN)/python -m pip install --quiet -r $(VENV)/dev-requirements.txt
 	@touch $@
 
 run: $(VENV)/.installed
@@ -60,3 +69,5 @@ readme-figure: $(VENV)/.installed
 
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis .ruff_cache
+	find kicksim -name '*.so' -delete
+	rm -f kicksim__mypyc*.so kicksim/compiled.json

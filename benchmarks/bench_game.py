@@ -11,7 +11,8 @@ Episodes: what `kicksim.scenarios.game.run_trial` does (`episode_for(...).run()`
 episode cache included) with the surrogate kick model (the main experiment's) in several
 configurations, and once with the parametric model, after one untimed warm-up episode per
 configuration (the per-worker cost of lazy imports is not a cost per episode). Targets: 200
-episodes/s with the fixed-noise belief, 50 with the UKF. Rates are per second of this process's CPU time (steadier than wall time on a shared
+episodes/s with the fixed-noise belief, 50 with the UKF. The first line says whether the game loop
+runs compiled (kicksim/compiled.py); KICKSIM_PURE_PYTHON=1 measures its source. Rates are per second of this process's CPU time (steadier than wall time on a shared
 machine); wall-time rates in brackets.
 """
 
@@ -23,6 +24,7 @@ import time
 
 import numpy as np
 
+from kicksim.compiled import compiled_status
 from kicksim.core.belief import OpponentEstimate, PoseBelief
 from kicksim.kinds.game import KIND
 from kicksim.scenarios.game import episode_for, worker_init
@@ -131,6 +133,7 @@ def main() -> None:
     ap.add_argument("--decisions", type=int, default=20000)
     ap.add_argument("--episodes", type=int, default=100)
     a = ap.parse_args()
+    print(f"game loop: {compiled_status()}")
     bench_decisions(a.decisions)
     bench_episodes(a.episodes)
 

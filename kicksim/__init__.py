@@ -12,6 +12,11 @@ __version__ = (
 
 __all__ = ["Run", "compare", "open_run"]
 
+# the game loop's compiled modules, or their sources when edited since the build (kicksim/compiled.py)
+from kicksim.compiled import activate as _activate_compiled  # noqa: E402
+
+_activate_compiled()
+
 
 def __getattr__(name: str):
     """``kicksim.open_run``, ``kicksim.compare`` and ``kicksim.Run``, imported on first use (so

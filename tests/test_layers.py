@@ -221,7 +221,10 @@ def test_no_import_cycle():
 
 
 def test_the_package_face_imports_nothing_at_module_level():
-    assert [e for e in imports("kicksim") if e[2] == "module"] == []
+    """Except the compiled-module guard, which has to run before any submodule is imported and
+    itself imports only the standard library (kicksim/compiled.py)."""
+    assert [e[0] for e in imports("kicksim") if e[2] == "module"] == ["kicksim.compiled"]
+    assert imports("kicksim.compiled") == []
 
 
 @functools.cache

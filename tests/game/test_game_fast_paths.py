@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -71,8 +72,10 @@ def test_decide_at_the_ball_matches_a_full_evaluation(bx, by, heading, sigma, be
         if isinstance(action, Step):  # placing the ball for the kick first
             action = s.committed_kick
         assert isinstance(action, Kick) and action.name == full.chosen
-        assert action.decision == full
-    assert s.last_decision == full  # built on demand while circling, the same Decision
+        assert repr(action.decision) == repr(full)
+    # built on demand while circling, the same Decision (compared by repr: a candidate's NaN
+    # expected score is a fresh float object from compiled code, and nan != nan)
+    assert repr(s.last_decision) == repr(full)
 
 
 def test_buffered_draws_repeat_per_seed_and_normals_match_single_draws():
@@ -161,6 +164,7 @@ def test_frame_draws_depend_on_the_frame_not_on_earlier_draws():
     assert FrameDraws(sf(6).frames("sensors"), 0, 2, 2, 8).at(7).normal() != a.at(7).normal()
 
 
+@pytest.mark.interpreted  # spies on FrameDraws.normal3
 def test_paired_episodes_share_the_frame_noise_after_diverging():
     """first_valid and sampling from the same seed diverge, yet at every frame both reach they
     draw the same odometry and localization noise (the numbers depend on the frame only)."""

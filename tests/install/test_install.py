@@ -19,6 +19,7 @@ from pathlib import Path
 
 import pytest
 
+from kicksim.compiled import read_manifest
 from kicksim.errors import ConfigError
 from kicksim.paths import (
     config_dir,
@@ -133,9 +134,10 @@ def test_a_non_editable_install_runs_from_an_empty_directory(tmp_path):
     pytest.importorskip("wheel")
     src = tmp_path / "src"
     src.mkdir()
-    for name in ("pyproject.toml", "README.md", "LICENSE"):
+    for name in ("pyproject.toml", "setup.py", "README.md", "LICENSE"):
         shutil.copy(REPO / name, src / name)
-    ignore = shutil.ignore_patterns("__pycache__", "*.pyc")
+    # the checkout's own compiled modules stay behind: the wheel compiles its own
+    ignore = shutil.ignore_patterns("__pycache__", "*.pyc", "*.so", "compiled.json")
     shutil.copytree(REPO / "kicksim", src / "kicksim", ignore=ignore)
     shutil.copytree(REPO / "configs", src / "configs", ignore=ignore)
     shutil.copytree(REPO / "experiments", src / "experiments", ignore=ignore)
@@ -206,7 +208,8 @@ def test_a_non_editable_install_runs_from_an_empty_directory(tmp_path):
         [
             str(python),
             "-c",
-            "import kicksim, kicksim.paths as p; print(kicksim.__file__); print(p.config_dir())",
+            "import kicksim, kicksim.paths as p, kicksim.compiled as c; print(kicksim.__file__); "
+            "print(p.config_dir()); print(c.compiled_status().split()[0])",
         ],
         cwd=work,
         env=env,
@@ -215,7 +218,13 @@ def test_a_non_editable_install_runs_from_an_empty_directory(tmp_path):
         check=True,
     ).stdout.split()
     site = _site_packages(python)
-    assert where == [str(site / "kicksim" / "__init__.py"), str(site / "kicksim" / "configs")]
+    # the wheel compiled the game loop where this checkout's install could (a C compiler, mypy)
+    compiled_here = read_manifest() is not None
+    assert where == [
+        str(site / "kicksim" / "__init__.py"),
+        str(site / "kicksim" / "configs"),
+        "compiled" if compiled_here else "source",
+    ]
     sweeps = subprocess.run(  # kicksim calibrate's default sweeps ship with the package
         [
             str(python),
