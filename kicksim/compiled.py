@@ -30,18 +30,23 @@ import sys
 import warnings
 from pathlib import Path
 
-#: The modules setup.py compiles: the per-frame path of the game, passing and dribbling episodes.
+#: The modules setup.py compiles: the per-frame path of the game, passing and dribbling episodes
+#: (with the observation and action classes they build every frame, the surrogate kick model's
+#: sampling and the per-frame random streams).
 COMPILED_MODULES = (
     "kicksim.core.belief",
     "kicksim.core.geometry",
     "kicksim.core.region",
+    "kicksim.outcome.surrogate",
     "kicksim.scenarios.game",
     "kicksim.scenarios.localization",
     "kicksim.scenarios.opponents",
     "kicksim.scenarios.perception",
     "kicksim.scenarios.walking",
+    "kicksim.strategies.actions",
     "kicksim.strategies.candidates",
     "kicksim.strategies.placement",
+    "kicksim.toolkit.seeding",
 )
 
 #: Written by setup.py next to the compiled modules: ``{"mypy": version, "sources": {module: sha256}}``.

@@ -44,26 +44,6 @@ class EpisodeTrace:
     final_ball: tuple[float, float] = (math.nan, math.nan)
 
 
-class _PerceptionRecorder:
-    """Forwards everything to the episode's Perception; remembers the truth it is handed."""
-
-    def __init__(self, inner, sink: dict):
-        self._inner = inner
-        self._sink = sink
-
-    def __getattr__(self, name):
-        return getattr(self._inner, name)
-
-    def ball_rb(self, x, y, theta, bx, by, *args, **kw):
-        self._sink["robot"] = (float(x), float(y), float(theta))
-        self._sink["ball"] = (float(bx), float(by))
-        return self._inner.ball_rb(x, y, theta, bx, by, *args, **kw)
-
-    def robots_rb(self, x, y, theta, others, *args, **kw):
-        self._sink["opponents"] = [(float(a), float(b)) for a, b in others]
-        return self._inner.robots_rb(x, y, theta, others, *args, **kw)
-
-
 class _StrategyRecorder:
     """Forwards everything to the episode's strategy; records each decision cycle."""
 
@@ -108,13 +88,20 @@ class _StrategyRecorder:
 
 
 def trace_game_trial(params: dict, streams) -> tuple[dict, EpisodeTrace]:
-    """Run one game trial with recording proxies; returns (its row, the trace)."""
+    """Run one game trial with its frames recorded (the truth through ``GameEpisode.on_frame``,
+    the decisions through a strategy proxy); returns (its row, the trace)."""
     from kicksim.scenarios.game import GameEpisode, build_kick_model
 
     ep = GameEpisode(params, streams, kick_model=build_kick_model(params["kick_model"]))
     trace = EpisodeTrace()
     sink: dict[str, Any] = {}
-    ep.perception = _PerceptionRecorder(ep.perception, sink)  # a recording proxy
+
+    def on_frame(x, y, theta, ball, opponents):  # the truth of each camera frame
+        sink["robot"] = (float(x), float(y), float(theta))
+        sink["ball"] = (float(ball[0]), float(ball[1]))
+        sink["opponents"] = [(float(a), float(b)) for a, b in opponents]
+
+    ep.on_frame = on_frame
     ep.strategy = _StrategyRecorder(ep.strategy, sink, trace)
     res = ep.run()
     trace.events = list(res.events)

@@ -10,8 +10,15 @@ import numpy as np
 from kicksim.core.geometry import Pose2D
 from kicksim.toolkit.pickling import reduce_dataclass
 
+# Compiled by mypyc (kicksim/compiled.py), the per-frame classes below set their fields directly
+# in their own __init__ (a native slot write; the dataclass-generated __init__ of a frozen class
+# costs about 15 times as much); interpreted, a frozen dataclass refuses that, so they go through
+# object.__setattr__ as the generated __init__ does. Either way the instances stay frozen.
+_NATIVE = not __file__.endswith(".py")
+_set = object.__setattr__
 
-@dataclass(frozen=True)
+
+@dataclass(frozen=True, init=False)
 class PoseBelief:
     """A pose estimate with its 3x3 covariance over (x [m], y [m], theta [rad])."""
 
@@ -19,6 +26,20 @@ class PoseBelief:
     y: float
     theta: float
     cov: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
+
+    def __init__(self, x: float, y: float, theta: float, cov: np.ndarray | None = None) -> None:
+        if cov is None:
+            cov = np.zeros((3, 3))
+        if _NATIVE:
+            self.x = x  # type: ignore[misc]
+            self.y = y  # type: ignore[misc]
+            self.theta = theta  # type: ignore[misc]
+            self.cov = cov  # type: ignore[misc]
+        else:
+            _set(self, "x", x)
+            _set(self, "y", y)
+            _set(self, "theta", theta)
+            _set(self, "cov", cov)
 
     @property
     def pose(self) -> Pose2D:

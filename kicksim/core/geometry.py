@@ -27,13 +27,31 @@ def angle_diff(a, b):
     return wrap_angle(a - b)
 
 
-@dataclass(frozen=True)
+# Compiled by mypyc (kicksim/compiled.py), the per-frame classes below set their fields directly
+# in their own __init__ (a native slot write; the dataclass-generated __init__ of a frozen class
+# costs about 15 times as much); interpreted, a frozen dataclass refuses that, so they go through
+# object.__setattr__ as the generated __init__ does. Either way the instances stay frozen.
+_NATIVE = not __file__.endswith(".py")
+_set = object.__setattr__
+
+
+@dataclass(frozen=True, init=False)
 class Pose2D:
     """A pose in the plane: position (m) and heading (rad)."""
 
     x: float
     y: float
     theta: float
+
+    def __init__(self, x: float, y: float, theta: float) -> None:
+        if _NATIVE:
+            self.x = x  # type: ignore[misc]
+            self.y = y  # type: ignore[misc]
+            self.theta = theta  # type: ignore[misc]
+        else:
+            _set(self, "x", x)
+            _set(self, "y", y)
+            _set(self, "theta", theta)
 
     def as_array(self) -> np.ndarray:
         return np.array([self.x, self.y, self.theta])

@@ -53,6 +53,7 @@ import copy
 import dataclasses
 import math
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple, Protocol
 
@@ -761,9 +762,10 @@ class GameEpisode:
         self.walk = walk
         self.perc = perc
         self.walker = Walker(walk)
-        # typed loosely: the replay (kicksim.analysis.episode) swaps in a recording proxy, which
-        # compiled code (kicksim/compiled.py) would otherwise refuse as not a Perception
-        self.perception: Any = Perception(self.field, perc)
+        self.perception = Perception(self.field, perc)
+        # called every camera frame with the truth (robot x, y, theta; ball; opponents), if set:
+        # the replay's recorder (kicksim.analysis.episode)
+        self.on_frame: Callable[[float, float, float, tuple, list], None] | None = None
         self.kick_model = (
             kick_model if kick_model is not None else build_kick_model(params["kick_model"])
         )
@@ -945,6 +947,8 @@ class GameEpisode:
         frame = int(t * self._inv_dt + 0.5)
         ep.frame = frame
         X, Y, TH = ep.x, ep.y, ep.th
+        if self.on_frame is not None:
+            self.on_frame(X, Y, TH, ep.ball, ep.team.positions())
         loc = ep.loc
         fixed = ep.fixed_noise
         if fixed is not None:

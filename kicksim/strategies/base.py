@@ -12,78 +12,18 @@ its remembered opponents), never the truth.
 from __future__ import annotations
 
 import inspect
-from dataclasses import dataclass
 from typing import Any
 
-from kicksim.core.belief import OpponentEstimate, PoseBelief
-from kicksim.core.geometry import Pose2D
-from kicksim.outcome.base import KickCommand
-
-
-@dataclass(frozen=True)
-class Observation:
-    """What a strategy sees in one control cycle (field frame, beliefs only).
-
-    ``ball_xy`` is the robot's estimate of the ball's field position (None: not known);
-    ``opponents`` the remembered opponents with the time each was last seen.
-    """
-
-    t_s: float
-    robot: PoseBelief
-    ball_xy: tuple[float, float] | None
-    opponents: tuple[OpponentEstimate, ...] = ()
-
-
-# --- actions ---------------------------------------------------------------------------------
-@dataclass(frozen=True)
-class Approach:
-    """Walk to ``target`` (a pose in the robot's belief frame)."""
-
-    target: Pose2D
-    reason: str = ""
-
-
-@dataclass(frozen=True)
-class Circle:
-    """Circle the ball at ``radius_m``, facing it, until the robot->ball direction is ``target_heading_rad``."""
-
-    ball_xy: tuple[float, float]
-    radius_m: float
-    target_heading_rad: float
-    reason: str = ""
-
-
-@dataclass(frozen=True)
-class Kick:
-    """Execute a kick. ``name`` is the kick list entry; ``decision`` what led to it (if any)."""
-
-    command: KickCommand
-    name: str
-    reason: str = ""
-    decision: Any = None
-
-
-@dataclass(frozen=True)
-class Step:
-    """Fine alignment before a kick: move the robot by ``(dx_m, dy_m)`` in its own frame (x
-    forward, y left) and turn by ``dtheta_rad``. The episode takes one fine step towards it per
-    control cycle, within the walk's fine-step limits, each taking the fine-step period
-    (:meth:`kicksim.scenarios.walking.Walker.fine_step_xy`)."""
-
-    dx_m: float
-    dy_m: float
-    dtheta_rad: float = 0.0
-    reason: str = ""
-
-
-@dataclass(frozen=True)
-class Wait:
-    """Stand still this cycle."""
-
-    reason: str = ""
-
-
-Action = Approach | Circle | Step | Kick | Wait
+# the observation and the actions, defined in a module compiled with the game loop
+from kicksim.strategies.actions import (  # noqa: F401 (re-exported: the strategy interface)
+    Action,
+    Approach,
+    Circle,
+    Kick,
+    Observation,
+    Step,
+    Wait,
+)
 
 
 class Strategy:

@@ -142,6 +142,7 @@ def test_a_ball_outside_the_envelope_is_a_miss_for_every_kick_model():
         assert model.sample(cmd, on, rng).contact
 
 
+@pytest.mark.interpreted  # spies on the compiled SurrogateKickModel.sample
 def test_surrogate_kicks_in_the_game_scatter():
     """The game passes the Check Ball noise and the true offset: kicks of one command spread."""
     p = params(kick_model__name="surrogate", strategy__name="first_valid")
