@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Final
 
 import numpy as np
 
@@ -27,11 +28,13 @@ def angle_diff(a, b):
     return wrap_angle(a - b)
 
 
-# Compiled by mypyc (kicksim/compiled.py), the per-frame classes below set their fields directly
-# in their own __init__ (a native slot write; the dataclass-generated __init__ of a frozen class
-# costs about 15 times as much); interpreted, a frozen dataclass refuses that, so they go through
-# object.__setattr__ as the generated __init__ does. Either way the instances stay frozen.
-_NATIVE = not __file__.endswith(".py")
+#: This module runs compiled by mypyc (kicksim/compiled.py; compiled modules load all or none).
+#: Compiled, the per-frame frozen dataclasses (here, in core.belief and in strategies.actions)
+#: set their fields directly in their own __init__: a native slot write, where the
+#: dataclass-generated __init__ of a frozen class costs about 15 times as much. Interpreted, a
+#: frozen dataclass refuses that, so they go through object.__setattr__ as the generated
+#: __init__ does. Either way the instances stay frozen.
+NATIVE: Final = not __file__.endswith(".py")
 _set = object.__setattr__
 
 
@@ -44,7 +47,7 @@ class Pose2D:
     theta: float
 
     def __init__(self, x: float, y: float, theta: float) -> None:
-        if _NATIVE:
+        if NATIVE:
             self.x = x  # type: ignore[misc]
             self.y = y  # type: ignore[misc]
             self.theta = theta  # type: ignore[misc]

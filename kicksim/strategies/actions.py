@@ -14,15 +14,11 @@ from typing import Any
 from mypy_extensions import mypyc_attr
 
 from kicksim.core.belief import OpponentEstimate, PoseBelief
+from kicksim.core.geometry import NATIVE as _NATIVE  # see there
 from kicksim.core.geometry import Pose2D
 from kicksim.outcome.base import KickCommand
 from kicksim.toolkit.pickling import reduce_dataclass
 
-# Compiled by mypyc (kicksim/compiled.py), the per-frame classes below set their fields directly
-# in their own __init__ (a native slot write; the dataclass-generated __init__ of a frozen class
-# costs about 15 times as much); interpreted, a frozen dataclass refuses that, so they go through
-# object.__setattr__ as the generated __init__ does. Either way the instances stay frozen.
-_NATIVE = not __file__.endswith(".py")
 _set = object.__setattr__
 
 
