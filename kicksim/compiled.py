@@ -2,8 +2,9 @@
 
 The per-frame work of a game episode (perception, the ball estimate, the walk, the localizer, the
 referee, the kick region's checks) is about 140 small Python calls per camera frame; compiled with
-mypyc (the compiler that ships with mypy) the same source runs about 1.8 times as fast, with the
-same IEEE-754 arithmetic, so every row comes out bit-identical (``tests/test_compiled.py`` checks
+mypyc (the compiler that ships with mypy) the same source runs a game episode 2.1-2.5 times as
+fast with fixed noise (benchmarks/bench_game.py), with the same IEEE-754 arithmetic, so every row
+comes out bit-identical (``tests/test_compiled.py`` checks
 that against the source). ``setup.py`` compiles :data:`COMPILED_MODULES` when it can (a C
 compiler and mypy at install time; ``KICKSIM_COMPILE=0`` skips it) and records the SHA-256 of
 each module's source in ``kicksim/compiled.json``.
