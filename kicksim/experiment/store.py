@@ -255,10 +255,15 @@ class RunLock:
 
 
 def host_info() -> dict[str, Any]:
+    """Where the run's client ran, and whether its game loop ran compiled (kicksim/compiled.py:
+    the rows are the same either way, the run time is not)."""
+    from kicksim.compiled import compiled_status
+
     return {
         "hostname": socket.gethostname(),
         "platform": platform.platform(),
         "cpus": os.cpu_count(),
+        "game_loop": compiled_status(),
     }
 
 

@@ -151,6 +151,10 @@ def test_run_cli_prints_summary_and_ends_with_run_dir(synthetic_text, tmp_path, 
         "chunks_done",
     ):
         assert key in manifest
+    # whether the game loop ran compiled (the rows are the same; the run time is not)
+    from kicksim.compiled import compiled_status
+
+    assert manifest["host"]["game_loop"] == compiled_status()
     code, out, _ = cli("export", tmp_path / "r", "--csv")
     assert code == 0
     csv = pd.read_csv(out.strip().splitlines()[-1])
