@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -21,7 +21,7 @@ class PoseBelief:
     x: float
     y: float
     theta: float
-    cov: np.ndarray = field(default_factory=lambda: np.zeros((3, 3)))
+    cov: np.ndarray  # default (None): zeros, in __init__
 
     def __init__(self, x: float, y: float, theta: float, cov: np.ndarray | None = None) -> None:
         if cov is None:

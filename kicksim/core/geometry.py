@@ -33,7 +33,8 @@ def angle_diff(a, b):
 #: set their fields directly in their own __init__: a native slot write, where the
 #: dataclass-generated __init__ of a frozen class costs about 15 times as much. Interpreted, a
 #: frozen dataclass refuses that, so they go through object.__setattr__ as the generated
-#: __init__ does. Either way the instances stay frozen.
+#: __init__ does. Either way the instances stay frozen. Their defaults are their __init__'s (the
+#: field declarations carry none, unless an interpreted subclass's generated __init__ needs it).
 NATIVE: Final = not __file__.endswith(".py")
 _set = object.__setattr__
 

@@ -35,6 +35,7 @@ class Observation:
     t_s: float
     robot: PoseBelief
     ball_xy: tuple[float, float] | None
+    # the default stays declared here: an interpreted subclass's generated __init__ reads it
     opponents: tuple[OpponentEstimate, ...] = ()
 
     def __init__(
@@ -65,7 +66,7 @@ class Approach:
     """Walk to ``target`` (a pose in the robot's belief frame)."""
 
     target: Pose2D
-    reason: str = ""
+    reason: str
 
     def __init__(self, target: Pose2D, reason: str = "") -> None:
         if _NATIVE:
@@ -86,7 +87,7 @@ class Circle:
     ball_xy: tuple[float, float]
     radius_m: float
     target_heading_rad: float
-    reason: str = ""
+    reason: str
 
     def __init__(
         self,
@@ -132,8 +133,8 @@ class Step:
 
     dx_m: float
     dy_m: float
-    dtheta_rad: float = 0.0
-    reason: str = ""
+    dtheta_rad: float
+    reason: str
 
     def __init__(self, dx_m: float, dy_m: float, dtheta_rad: float = 0.0, reason: str = "") -> None:
         if _NATIVE:
