@@ -117,9 +117,11 @@ class KickEngineConfig:
     but no swing can then be faster than the slowest joint allows)."""
     velocity_feedforward: float = 1.0
     """Fraction of the planned joint velocity given to the motors as a velocity target (0: none)."""
-    reuse_prefix: bool = False
+    reuse_prefix: bool = True
     """Simulate Check Ball and Shift Weight (the same for every kick of a leg) once and start
-    later kicks from a snapshot (see :func:`execute`)."""
+    later kicks from a snapshot (see :func:`execute`). A restored kick continues as the same
+    kick simulated live (to about 1e-13 m) because no body's collision filter is switched
+    between a snapshot and its restore (``World.freeze_robot``)."""
     release_ball: bool = True
     """Finish a freely rolling ball's roll in closed form once it is clear of the robot."""
     stop_when_stable: bool = True

@@ -127,6 +127,7 @@ class KickPlanner:
         self.variant = variant
         self._torso_cache: dict = {}
         self._state_cache: dict = {}
+        self._keyframe_cache: tuple | None = None
         self._bounded = False
         self._side_planner: KickPlanner | None = None
 
@@ -354,14 +355,14 @@ class KickPlanner:
         f = (-BALL_RADIUS_M - progress[i - 1]) / (progress[i] - progress[i - 1])
         return float(lateral[i - 1] + f * (lateral[i] - lateral[i - 1]))
 
-    def _plan_once(
-        self,
-        ball_estimate,
-        heading_rad: float,
-        leg: str,
-        interpolation_time_s: float,
-        stop_after: str | None = None,
-    ) -> KickPlan:
+    def _keyframes(self, ball_estimate, heading_rad: float, leg: str):
+        """What a plan's keyframes depend on besides the interpolation time: the stance and
+        swing soles, the Align and Kick points, whether a bound moved the line, and the torso at
+        each keyframe. The last result is kept: :meth:`plan` probes a kick up to its Kick state
+        and then plans it whole from the same ball estimate."""
+        key = (np.asarray(ball_estimate, float).tobytes(), heading_rad, leg)
+        if self._keyframe_cache is not None and self._keyframe_cache[0] == key:
+            return self._keyframe_cache[1]
         cfg = self.config
         s = side_sign(leg)
         st_leg = other(leg)
@@ -397,11 +398,40 @@ class KickPlanner:
                     swing_align = reached
                 else:
                     swing_kick = reached
-        torso_std = torso_at(swing_home, (cfg.com_forward_m, 0.0))
-        torso_shift = torso_at(swing_home, com_one_foot)
-        torso_align = torso_at(swing_align, com_one_foot)
-        torso_kick = torso_at(swing_kick, com_one_foot)
-        torso_back = torso_at(swing_lift_home, com_one_foot)
+        torsos = (
+            torso_at(swing_home, (cfg.com_forward_m, 0.0)),
+            torso_at(swing_home, com_one_foot),
+            torso_at(swing_align, com_one_foot),
+            torso_at(swing_kick, com_one_foot),
+            torso_at(swing_lift_home, com_one_foot),
+        )
+        out = (
+            stance,
+            swing_home,
+            swing_lift_home,
+            align_pt,
+            kick_pt,
+            bounded,
+            torsos,
+            (swing_align, swing_kick),
+        )
+        self._keyframe_cache = (key, out)
+        return out
+
+    def _plan_once(
+        self,
+        ball_estimate,
+        heading_rad: float,
+        leg: str,
+        interpolation_time_s: float,
+        stop_after: str | None = None,
+    ) -> KickPlan:
+        cfg = self.config
+        stance, swing_home, swing_lift_home, align_pt, kick_pt, bounded, torsos, swings = (
+            self._keyframes(ball_estimate, heading_rad, leg)
+        )
+        torso_std, torso_shift, torso_align, torso_kick, torso_back = torsos
+        swing_align, swing_kick = swings
 
         # keyframes (torso, swing sole) at each state's end; the state interpolates from the last
         keys = [

@@ -409,7 +409,6 @@ class World:
         self._dt = None  # set it again whatever it was
         self.set_time_step(self.time_step_s)
         p.changeDynamics(self.robot.body, -1, mass=self._torso_mass, physicsClientId=self.client)
-        self._robot_collisions(True)
         self._ball_in_simulation(True)
 
     def save_snapshot(self, key, data) -> None:
@@ -455,12 +454,6 @@ class World:
             )
         self._ball_simulated = on
         self.released = None
-
-    def _robot_collisions(self, on: bool) -> None:
-        for i in range(-1, p.getNumJoints(self.robot.body, physicsClientId=self.client)):
-            p.setCollisionFilterGroupMask(
-                self.robot.body, i, 1 if on else 0, -1 if on else 0, physicsClientId=self.client
-            )
 
     def close(self) -> None:
         if self.client is not None and p.isConnected(self.client):
@@ -517,23 +510,30 @@ class World:
         self.step_wall_s += time.perf_counter() - t0
         self.steps += 1
 
-    def freeze_robot(self, *, hold_pose: bool = False) -> None:
-        """Take the robot out of the physics: no collisions, motors off, base pinned (mass 0), then
-        take longer steps: only the ball is left moving. :meth:`restore` brings the robot back.
-        ``hold_pose`` keeps the motors on (the legs keep their pose; for rendering)."""
-        self._robot_collisions(False)
-        self.robot.forget_motor_settings()
-        idx = self.robot.motor_indices
-        if not hold_pose:  # motors off: three times cheaper steps, the legs go limp
-            p.setJointMotorControlArray(
-                self.robot.body,
-                idx,
-                p.VELOCITY_CONTROL,
-                forces=[0.0] * len(idx),
-                physicsClientId=self.client,
-            )
-        p.changeDynamics(self.robot.body, -1, mass=0.0, physicsClientId=self.client)
-        p.resetBaseVelocity(self.robot.body, (0, 0, 0), (0, 0, 0), physicsClientId=self.client)
+    def freeze_robot(self) -> None:
+        """Pin the robot where it stands (base mass 0, motors holding the current pose), then take
+        longer steps: only the ball is left moving. :meth:`restore` brings the robot back.
+
+        The robot's collisions stay on. Switching a body's collision filter re-creates its
+        broadphase pairs and drops their contact manifolds, which :meth:`restore` cannot bring
+        back: the next kick would start with the robot's contact cache empty, and a kick
+        restored from a snapshot would continue differently from the same kick simulated live
+        (docs/kick_engine.md "The snapshot shortcut")."""
+        rb = self.robot
+        rb.forget_motor_settings()
+        idx = rb.motor_indices
+        held = [s[0] for s in p.getJointStates(rb.body, idx, physicsClientId=self.client)]
+        p.setJointMotorControlArray(
+            rb.body,
+            idx,
+            p.POSITION_CONTROL,
+            targetPositions=held,
+            targetVelocities=[0.0] * len(idx),
+            forces=[C.JOINT_BY_NAME[n].effort for n in rb.motors],
+            physicsClientId=self.client,
+        )
+        p.changeDynamics(rb.body, -1, mass=0.0, physicsClientId=self.client)
+        p.resetBaseVelocity(rb.body, (0, 0, 0), (0, 0, 0), physicsClientId=self.client)
         self.set_time_step(self.roll_time_step_s)
 
     # --- domain questions --------------------------------------------------------------------
@@ -575,7 +575,7 @@ class World:
             pos, vel = self.released
             self._ball_in_simulation(True)
             self._set_rolling(pos, vel)
-        self.freeze_robot(hold_pose=on_step is not None)
+        self.freeze_robot()
         t = 0.0
         while t < max_time_s and self.ball_on_carpet():
             self.step(self.roll_time_step_s)

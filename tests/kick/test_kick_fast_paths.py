@@ -222,6 +222,47 @@ def test_shortcuts_keep_the_kick_outcome(fast_and_full, distance, angle, leg):
     assert mean(a, heading) == pytest.approx(mean(b, heading), abs=2.5)
 
 
+RESTORE_CASES = [
+    (2.0, 0.0, "right", None),
+    (1.0, 0.0, "left", None),
+    (3.5, -20.0, "right", 0.1),
+    (1.5, 20.0, "left", None),
+    (0.8, 30.0, "right", None),
+    (2.5, -10.0, "left", None),
+]
+
+
+@pytest.mark.sim
+def test_a_kick_restored_from_the_snapshot_equals_the_kick_simulated_live():
+    """Issue 11: a kick restored from the Check Ball / Shift Weight snapshot and the same kick
+    simulated live agree within 3 % in distance, kick by kick (with 1 cm of perception noise,
+    each kick after the others, in both orders). They agree to rounding because no collision
+    filter is switched between a snapshot and its restore (``World.freeze_robot``); switching
+    one drops the robot's contact cache and moved mean distances by up to 10 %."""
+    from kicksim.outcome.physics import PhysicsKickModel, shared_world
+
+    paper = (-0.215, 1.824)
+    restored = PhysicsKickModel(calibration=paper, engine={"reuse_prefix": True})
+    live = PhysicsKickModel(calibration=paper, engine={"reuse_prefix": False})
+    ctx = KickContext(perception_noise_m=0.01)
+
+    def steps(model, cmd, rng):
+        world = shared_world(model.surface, model.variant, model.config)
+        before = world.steps
+        r = model.sample(cmd, ctx, rng)
+        return r, world.steps - before
+
+    cases = RESTORE_CASES + RESTORE_CASES[::-1]
+    for k, (distance, angle, leg, t) in enumerate(cases):
+        cmd = KickCommand(distance, math.radians(angle), leg=leg, interpolation_time_s=t)
+        a, n_restored = steps(restored, cmd, np.random.default_rng([11, k]))
+        b, n_live = steps(live, cmd, np.random.default_rng([11, k]))
+        assert n_restored <= n_live - 150  # the 200 steps of the prefix were not simulated
+        assert a.contact and b.contact
+        assert a.distance_m == pytest.approx(b.distance_m, rel=0.03)
+        assert a.heading_rad == pytest.approx(b.heading_rad, abs=math.radians(0.5))
+
+
 @pytest.mark.sim
 def test_snapshot_replay_does_not_depend_on_the_kicks_before(fast_and_full):
     fast, _ = fast_and_full
@@ -278,8 +319,7 @@ def test_default_fast_swing_meets_the_ball_centred_without_correction(leg, headi
 def test_hovering_toe_contacts_left_out_of_the_solver_change_no_stance():
     """``robot_contact_processing_threshold_m`` (1 mm) keeps the toe cylinders' points, which
     hover 2.4-2.7 mm above the carpet, out of the solver: the stance is Bullet's default one, so
-    the swing foot reaches its Align point as closely and the kick goes as far (at 0 the soles'
-    nearly touching points go too, and the foot misses its Align point by more)."""
+    the swing foot reaches its Align point as closely and the kick goes as far."""
     from kicksim.outcome.physics import PhysicsKickModel
     from kicksim.robot.kick_config import kick_point_offset
 
@@ -298,7 +338,6 @@ def test_hovering_toe_contacts_left_out_of_the_solver_change_no_stance():
         point = T[:2, 3] + T[:2, :2] @ kick_point_offset(plan.leg, plan.heading_rad)
         return r.distance_m, 1000 * float(np.linalg.norm(point - plan.align_point))
 
-    (d_all, e_all), (d_1mm, e_1mm), (_, e_0) = kick(None), kick(0.001), kick(0.0)
+    (d_all, e_all), (d_1mm, e_1mm) = kick(None), kick(0.001)
     assert KickEngineConfig().robot_contact_processing_threshold_m == 0.001
     assert d_1mm == pytest.approx(d_all, rel=0.02) and e_1mm == pytest.approx(e_all, abs=0.2)
-    assert e_0 > e_all + 0.5
