@@ -94,8 +94,11 @@ def _with_errors(kicks):
     k["heading_outside_deg"] = np.round(k["cmd_heading_deg"].to_numpy(float) * sign, 6) + 0.0
     k["abs_rel_err"] = (k["distance_m"] - k["cmd_distance_m"]).abs() / k["cmd_distance_m"]
     cond = ["leg", "heading_outside_deg", "cmd_distance_m"]
+    # the scatter about each calibration's own mean at the command: the two calibrations send
+    # the same command at different times, so a mean over both would count their difference
+    per_command = (["calibration"] if "calibration" in k.columns else []) + cond
     k["abs_rel_dev"] = (
-        k["distance_m"] - k.groupby(cond)["distance_m"].transform("mean")
+        k["distance_m"] - k.groupby(per_command)["distance_m"].transform("mean")
     ).abs() / k["cmd_distance_m"]
     k["condition_key"] = k[cond].astype(str).agg("|".join, axis=1)
     return k

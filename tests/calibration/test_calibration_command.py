@@ -340,3 +340,30 @@ def test_a_non_finite_physics_fit_is_refused_before_the_calibration_is_written(
     assert code == 2 and "not finite" in err and "lab_carpet" in err and "Traceback" not in err, err
     assert ("leg at" in err) == (where == "leg law")
     assert not (kicksim_data_dir / "calibration" / "lab_carpet.toml").exists()
+
+
+def test_verify_floor_is_each_calibrations_own_scatter():
+    """The floor is the scatter of a calibration's kicks about their own mean at each command:
+    kicks that repeat exactly have a floor of 0 however far the paper's constants send the same
+    command (a mean pooled over both calibrations gave the refit a floor of 9 %, against 3 %)."""
+    import pandas as pd
+
+    from kicksim.calibration.verify import verify_summary
+
+    rows = []
+    for calibration, achieved in (("refit", 1.0), ("paper", 1.4)):
+        for trial in range(3):
+            rows.append(
+                {
+                    "calibration": calibration,
+                    "leg": "left",
+                    "cmd_heading_deg": 0.0,
+                    "cmd_distance_m": 1.0,
+                    "distance_m": achieved,
+                    "trial": trial,
+                    "error": "",
+                }
+            )
+    summary = verify_summary(pd.DataFrame(rows))
+    assert summary["floor_abs_rel_dev"] == 0.0
+    assert summary["median_abs_rel_err"]["paper"] == pytest.approx(0.4)
