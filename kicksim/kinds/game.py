@@ -53,7 +53,7 @@ KICK_MODEL_SECTION = Section(
         ),
         "distance_sigma_rel": Param(
             "float",
-            0.151,
+            0.165,
             "parametric: std of ln(achieved / commanded distance) (default: the fitted competition-carpet model, ball on its spot, 1 cm Check Ball noise)",
             "",
             min=0.0,
@@ -61,7 +61,7 @@ KICK_MODEL_SECTION = Section(
         ),
         "heading_sigma_deg": Param(
             "float",
-            5.42,
+            5.58,
             "parametric: heading error std (default: as distance_sigma_rel)",
             "deg",
             min=0.0,
