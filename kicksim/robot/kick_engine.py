@@ -311,6 +311,16 @@ def _run_states(
         q_last = targets_arr[-1]
         targets = targets_arr.tolist()
         feedforward = (config.velocity_feedforward * vel).tolist()
+        # the ramped targets of every tick at the base step, at once (the same numbers as tick
+        # by tick); a tick at the fine impact step ramps its own
+        ramped = (
+            (
+                prev_arr[:, None, :]
+                + (targets_arr - prev_arr)[:, None, :] * _ramp_fractions(substeps)[None]
+            ).tolist()
+            if ramp
+            else None
+        )
         for k in range(len(targets)):
             steps.set_fine(
                 steps.can_refine
@@ -320,7 +330,10 @@ def _run_states(
                 and world.foot_near_ball(plan.leg, config.impact_window_m)
             )
             n_sub, g = steps.current()
-            tick_targets = (prev_arr[k], targets_arr[k]) if ramp else targets[k]
+            if ramped is None:
+                tick_targets: list | tuple = targets[k]
+            else:  # the base step's ramp, or a fine tick's own
+                tick_targets = ramped[k] if n_sub == substeps else (prev_arr[k], targets_arr[k])
             touched_t = _simulate_tick(
                 world,
                 out,
@@ -437,14 +450,17 @@ def _simulate_tick(
     touched_t: float,
 ):
     """One control tick from time ``t``: command the joints and take ``n_sub`` physics steps,
-    watching the ball after each when ``watch``. ``targets``: the tick's joint targets, or
-    (previous, current) targets to ramp between over the substeps. Returns the time of the last
+    watching the ball after each when ``watch``. ``targets``: the tick's joint targets (held over
+    the substeps); or (previous, current) targets to ramp between over the substeps; or the
+    ramped targets of each substep (a list of ``n_sub`` lists). Returns the time of the last
     robot/ball touch."""
     robot = world.robot
-    ramp = isinstance(targets, tuple)
-    if ramp:  # the targets of all the substeps at once (the same numbers as one at a time)
+    ramp = isinstance(targets, tuple) or isinstance(targets[0], list)
+    if isinstance(targets, tuple):  # the targets of all the substeps at once
         prev, cur = targets
         ramped = (prev + (cur - prev) * _ramp_fractions(n_sub)).tolist()
+    elif ramp:
+        ramped = targets
     else:
         robot.command(idx, targets, forces, gains, speeds, feedforward)
     dt_sub = CONTROL_PERIOD_S / n_sub

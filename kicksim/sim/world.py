@@ -133,6 +133,9 @@ class Robot:
         self._torso_com = np.array(p.getDynamicsInfo(body, -1, physicsClientId=client)[3])
         self._masses: list[float] | None = None
         self._speeds_set: tuple | None = None
+        self._speeds_lists: tuple = (None, None)
+        self._speeds_key: tuple = ()
+        self._ones: list[float] = []
         self._link_ids: list[int] = []
 
     def sole_pose(self, leg: str) -> np.ndarray:
@@ -191,9 +194,16 @@ class Robot:
         velocities: list[float] | None = None,
     ) -> None:
         """Position (and feed-forward velocity) targets for the joints: each motor gives at most
-        ``forces`` (N·m) and turns at most ``max_speeds`` (rad/s, its no-load speed)."""
+        ``forces`` (N·m) and turns at most ``max_speeds`` (rad/s, its no-load speed).
+        ``indices`` and ``max_speeds`` are read again only when other list objects come: pass new
+        lists to change them, do not change the ones passed."""
         vel = velocities if velocities is not None else [0.0] * len(indices)
-        key = (tuple(indices), tuple(max_speeds))
+        if indices is not self._speeds_lists[0] or max_speeds is not self._speeds_lists[1]:
+            # the kick's ticks pass the same two lists every time (and never change them): their
+            # contents are read when other lists come
+            self._speeds_lists = (indices, max_speeds)
+            self._speeds_key = (tuple(indices), tuple(max_speeds))
+        key = self._speeds_key
         if key != self._speeds_set:
             for i, q, dq, f, g, v in zip(
                 indices, targets, vel, forces, gains, max_speeds, strict=True
@@ -222,9 +232,14 @@ class Robot:
             targetVelocities=vel,
             forces=forces,
             positionGains=gains,
-            velocityGains=[1.0] * len(indices),
+            velocityGains=self._unit_gains(len(indices)),
             physicsClientId=self.client,
         )
+
+    def _unit_gains(self, n: int) -> list[float]:
+        if len(self._ones) != n:
+            self._ones = [1.0] * n
+        return self._ones
 
     def forget_motor_settings(self) -> None:
         """The next :meth:`command` sets every motor's speed limit again."""
