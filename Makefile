@@ -6,7 +6,7 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 MAIN_EXPERIMENT ?= experiments/game_vs_challenge.toml
 
-.PHONY: run test test-fast bench lint format typecheck notebooks readme-figure clean
+.PHONY: run test test-fast bench lint format typecheck notebooks readme-figure kick-data clean
 
 # the game loop's modules, compiled at install (kicksim/compiled.py): an edit to one reinstalls,
 # which compiles it again (until then kicksim runs all of them from source, and warns)
@@ -66,6 +66,20 @@ readme-figure: $(VENV)/.installed
 	$(BIN)/kicksim run $(MAIN_EXPERIMENT) --out build/readme-run --jobs 2 --no-progress --no-summary
 	$(BIN)/kicksim report build/readme-run --format md
 	cp build/readme-run/report/success.png docs/study_success.png
+
+# every shipped calibration, envelope and kick model, made anew on the current physics (about 20
+# minutes on 2 cores; docs/calibration.md "Results as shipped"). It writes configs/ on purpose.
+SURFACES := competition_carpet thick_carpet hard_felt
+kick-data: $(VENV)/.installed
+	KICKSIM_DATA_DIR=$(CURDIR)/configs $(BIN)/kicksim kick --envelope --write --jobs 2 --plot docs/envelope_competition_carpet.png
+	@for s in $(SURFACES); do \
+	  export KICKSIM_DATA_DIR=$(CURDIR)/configs; set -x; \
+	  $(BIN)/kicksim calibrate --surface $$s --jobs 2 && \
+	  $(BIN)/kicksim calibrate --surface $$s --kick side --jobs 2 && \
+	  $(BIN)/kicksim fit-kick-model --surface $$s --validate --jobs 2 --repeats 3 --validate-repeats 16 --dx-fractions 0,0.5,0.75,1 && \
+	  $(BIN)/kicksim fit-kick-model --surface $$s --kick side --jobs 2 && \
+	  $(BIN)/kicksim calibrate --verify --surface $$s --jobs 2 || exit 1; set +x; \
+	done
 
 clean:
 	rm -rf $(VENV) .pytest_cache .hypothesis .ruff_cache

@@ -233,12 +233,11 @@ ROUGH_KICK_OPTIONS = {
     "impact_time_step_s": 0.0,
     "ball_contact_stiffness_npm": 0.0,
     "ball_contact_damping_nspm": 0.0,
-    "reuse_prefix": True,
     "robot_contact_processing_threshold_m": None,
 }
 """The engine before its distance response was smoothed (issue 11; docs/kick_engine.md "The
 distance response"): cosine swing capped joint by joint, targets held over a control tick, one
-rigid-contact impact step, the Check Ball / Shift Weight snapshot. For comparisons only
+rigid-contact impact step, every contact point of the robot in the solver. For comparisons only
 (``benchmarks/bench_kick.py --rough``); the shipped calibrations and kick models are for the
 defaults."""
 
