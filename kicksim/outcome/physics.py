@@ -87,7 +87,7 @@ def prepare_world(world, planner: KickPlanner) -> None:
     world.set_kick_frame_from_feet()
     world.place_ball(1.0, 0.0)
     world.save()
-    # every kick starts from a restore after a freeze (collision filters and motors toggled),
+    # every kick starts from a restore after a freeze (the robot pinned, its motors holding),
     # and (with ``reuse_prefix``) Align starts from the leg's snapshot of Check Ball and Shift
     # Weight, restored after an earlier kick: go through that cycle once per leg, so that the
     # first kick of a process equals all later ones

@@ -533,7 +533,7 @@ class World:
         broadphase pairs and drops their contact manifolds, which :meth:`restore` cannot bring
         back: the next kick would start with the robot's contact cache empty, and a kick
         restored from a snapshot would continue differently from the same kick simulated live
-        (docs/kick_engine.md "The snapshot shortcut")."""
+        (docs/kick_engine.md, "The snapshot shortcut and the live kick")."""
         rb = self.robot
         rb.forget_motor_settings()
         idx = rb.motor_indices
