@@ -178,11 +178,13 @@ class KickPlanner:
 
     @staticmethod
     def _torso_key(soles, com_target_xy, torso_z):
+        # exact inputs: a key rounded to 1e-6 let a torso solved for slightly different soles
+        # stand in for this one, so a kick depended (by about 1e-7 m) on the kicks before it
         return (
-            tuple(np.round(soles["left"], 6)),
-            tuple(np.round(soles["right"], 6)),
-            tuple(np.round(com_target_xy, 6)),
-            round(torso_z, 6),
+            np.asarray(soles["left"], float).tobytes(),
+            np.asarray(soles["right"], float).tobytes(),
+            np.asarray(com_target_xy, float).tobytes(),
+            float(torso_z),
         )
 
     def torsos_for_com(

@@ -260,3 +260,19 @@ def test_too_fast_swing_is_slowed_as_a_whole_up_to_the_ball(leg, heading_deg):
 
     speed = np.abs(np.diff(q, axis=0))[first_half[1:]] / CONTROL_PERIOD_S
     assert (speed <= LEG_SPEED_LIMITS_RAD_S * (1 + 1e-6)).all()
+
+
+def test_a_plan_does_not_depend_on_the_plans_before_it():
+    """The planner's caches answer only for exactly the same inputs: a plan made after one for a
+    ball estimate 0.3 um away is bit-identical to the same plan from a fresh planner (a cache key
+    rounded to 1e-6 once reused the other ball's torsos, so a kick depended on the kicks before
+    it and on how a sweep was split among workers)."""
+    cfg = KickEngineConfig()
+    ball = np.asarray(default_ball_position(cfg, "left", 0.0)) + np.array([0.01, -0.004])
+    after = KickPlanner(cfg)
+    after.plan(ball + 3e-7, 0.0, "left", 0.3)
+    fresh = KickPlanner(cfg).plan(ball, 0.0, "left", 0.3)
+    again = after.plan(ball, 0.0, "left", 0.3)
+    assert [st.name for st in again.states] == [st.name for st in fresh.states]
+    for a, b in zip(again.states, fresh.states, strict=True):
+        assert a.targets.tobytes() == b.targets.tobytes(), a.name
