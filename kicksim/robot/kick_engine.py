@@ -330,15 +330,20 @@ def _run_states(
                 and world.foot_near_ball(plan.leg, config.impact_window_m)
             )
             n_sub, g = steps.current()
-            if ramped is None:
-                tick_targets: list | tuple = targets[k]
+            if ramped is None:  # held over the tick
+                tick_targets = targets[k]
+                per_substep = False
             else:  # the base step's ramp, or a fine tick's own
-                tick_targets = ramped[k] if n_sub == substeps else (prev_arr[k], targets_arr[k])
+                tick_targets = (
+                    ramped[k] if n_sub == substeps else _ramp(prev_arr[k], targets_arr[k], n_sub)
+                )
+                per_substep = True
             touched_t = _simulate_tick(
                 world,
                 out,
                 idx,
                 tick_targets,
+                per_substep,
                 forces,
                 g,
                 speeds,
@@ -439,6 +444,7 @@ def _simulate_tick(
     out,
     idx,
     targets,
+    per_substep: bool,
     forces,
     gains,
     speeds,
@@ -450,29 +456,28 @@ def _simulate_tick(
     touched_t: float,
 ):
     """One control tick from time ``t``: command the joints and take ``n_sub`` physics steps,
-    watching the ball after each when ``watch``. ``targets``: the tick's joint targets (held over
-    the substeps); or (previous, current) targets to ramp between over the substeps; or the
-    ramped targets of each substep (a list of ``n_sub`` lists). Returns the time of the last
-    robot/ball touch."""
+    watching the ball after each when ``watch``. ``targets``: the tick's joint targets, held over
+    the substeps; with ``per_substep``, the targets of each substep (``n_sub`` lists, the ramp of
+    :func:`_ramp`). Returns the time of the last robot/ball touch."""
     robot = world.robot
-    ramp = isinstance(targets, tuple) or isinstance(targets[0], list)
-    if isinstance(targets, tuple):  # the targets of all the substeps at once
-        prev, cur = targets
-        ramped = (prev + (cur - prev) * _ramp_fractions(n_sub)).tolist()
-    elif ramp:
-        ramped = targets
-    else:
+    if not per_substep:
         robot.command(idx, targets, forces, gains, speeds, feedforward)
     dt_sub = CONTROL_PERIOD_S / n_sub
     t_sub = t
     for j in range(1, n_sub + 1):
-        if ramp:
-            robot.command(idx, ramped[j - 1], forces, gains, speeds, feedforward)
+        if per_substep:
+            robot.command(idx, targets[j - 1], forces, gains, speeds, feedforward)
         world.step()
         t_sub += dt_sub
         if watch:
             touched_t = _watch_ball(world, robot, out, count_contact, touched_t, t_sub)
     return touched_t
+
+
+def _ramp(prev: np.ndarray, cur: np.ndarray, n_sub: int) -> list:
+    """The joint targets of each of a tick's ``n_sub`` substeps, moving linearly from ``prev`` to
+    ``cur`` (the same numbers as a row of the state's batched ramp in :func:`_run_states`)."""
+    return (prev + (cur - prev) * _ramp_fractions(n_sub)).tolist()
 
 
 @functools.cache

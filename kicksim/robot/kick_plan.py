@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import NamedTuple
 
 import numpy as np
 
@@ -119,6 +120,24 @@ COM_GAIN = 0.75
 centre of mass moves about three quarters of a torso shift."""
 
 
+class _Keyframes(NamedTuple):
+    """What a plan's keyframes depend on besides the interpolation time (kick frame, m)."""
+
+    stance: np.ndarray
+    swing_home: np.ndarray
+    swing_lift_home: np.ndarray
+    swing_align: np.ndarray
+    swing_kick: np.ndarray
+    align_point: np.ndarray
+    kick_point: np.ndarray
+    bounded: bool
+    torso_std: np.ndarray
+    torso_shift: np.ndarray
+    torso_align: np.ndarray
+    torso_kick: np.ndarray
+    torso_back: np.ndarray
+
+
 class KickPlanner:
     """Turns (ball estimate, heading, leg, interpolation time) into a :class:`KickPlan`."""
 
@@ -127,7 +146,7 @@ class KickPlanner:
         self.variant = variant
         self._torso_cache: dict = {}
         self._state_cache: dict = {}
-        self._keyframe_cache: tuple | None = None
+        self._keyframe_cache: tuple[tuple, _Keyframes] | None = None
         self._bounded = False
         self._side_planner: KickPlanner | None = None
 
@@ -357,7 +376,7 @@ class KickPlanner:
         f = (-BALL_RADIUS_M - progress[i - 1]) / (progress[i] - progress[i - 1])
         return float(lateral[i - 1] + f * (lateral[i] - lateral[i - 1]))
 
-    def _keyframes(self, ball_estimate, heading_rad: float, leg: str):
+    def _keyframes(self, ball_estimate, heading_rad: float, leg: str) -> _Keyframes:
         """What a plan's keyframes depend on besides the interpolation time: the stance and
         swing soles, the Align and Kick points, whether a bound moved the line, and the torso at
         each keyframe. The last result is kept: :meth:`plan` probes a kick up to its Kick state
@@ -400,22 +419,20 @@ class KickPlanner:
                     swing_align = reached
                 else:
                     swing_kick = reached
-        torsos = (
-            torso_at(swing_home, (cfg.com_forward_m, 0.0)),
-            torso_at(swing_home, com_one_foot),
-            torso_at(swing_align, com_one_foot),
-            torso_at(swing_kick, com_one_foot),
-            torso_at(swing_lift_home, com_one_foot),
-        )
-        out = (
-            stance,
-            swing_home,
-            swing_lift_home,
-            align_pt,
-            kick_pt,
-            bounded,
-            torsos,
-            (swing_align, swing_kick),
+        out = _Keyframes(
+            stance=stance,
+            swing_home=swing_home,
+            swing_lift_home=swing_lift_home,
+            swing_align=swing_align,
+            swing_kick=swing_kick,
+            align_point=align_pt,
+            kick_point=kick_pt,
+            bounded=bounded,
+            torso_std=torso_at(swing_home, (cfg.com_forward_m, 0.0)),
+            torso_shift=torso_at(swing_home, com_one_foot),
+            torso_align=torso_at(swing_align, com_one_foot),
+            torso_kick=torso_at(swing_kick, com_one_foot),
+            torso_back=torso_at(swing_lift_home, com_one_foot),
         )
         self._keyframe_cache = (key, out)
         return out
@@ -429,11 +446,11 @@ class KickPlanner:
         stop_after: str | None = None,
     ) -> KickPlan:
         cfg = self.config
-        stance, swing_home, swing_lift_home, align_pt, kick_pt, bounded, torsos, swings = (
-            self._keyframes(ball_estimate, heading_rad, leg)
-        )
-        torso_std, torso_shift, torso_align, torso_kick, torso_back = torsos
-        swing_align, swing_kick = swings
+        kf = self._keyframes(ball_estimate, heading_rad, leg)
+        stance, swing_home, swing_lift_home = kf.stance, kf.swing_home, kf.swing_lift_home
+        swing_align, swing_kick, bounded = kf.swing_align, kf.swing_kick, kf.bounded
+        torso_std, torso_shift, torso_back = kf.torso_std, kf.torso_shift, kf.torso_back
+        torso_align, torso_kick = kf.torso_align, kf.torso_kick
 
         # keyframes (torso, swing sole) at each state's end; the state interpolates from the last
         keys = [
@@ -451,8 +468,8 @@ class KickPlanner:
             heading_rad=heading_rad,
             interpolation_time_s=interpolation_time_s,
             ball_estimate=np.asarray(ball_estimate, float),
-            align_point=align_pt,
-            kick_point=kick_pt,
+            align_point=kf.align_point,
+            kick_point=kf.kick_point,
             bounded=bounded,
         )
         prev_torso, prev_swing = torso_std, swing_home

@@ -132,10 +132,7 @@ class Robot:
         self.foot_links = {self.link_index[C.L_FOOT], self.link_index[C.R_FOOT]}
         self._torso_com = np.array(p.getDynamicsInfo(body, -1, physicsClientId=client)[3])
         self._masses: list[float] | None = None
-        self._speeds_set: tuple | None = None
-        self._speeds_lists: tuple = (None, None)
-        self._speeds_key: tuple = ()
-        self._ones: list[float] = []
+        self._speeds_set: tuple[list[int], list[float]] | None = None
         self._link_ids: list[int] = []
 
     def sole_pose(self, leg: str) -> np.ndarray:
@@ -194,17 +191,9 @@ class Robot:
         velocities: list[float] | None = None,
     ) -> None:
         """Position (and feed-forward velocity) targets for the joints: each motor gives at most
-        ``forces`` (N·m) and turns at most ``max_speeds`` (rad/s, its no-load speed).
-        ``indices`` and ``max_speeds`` are read again only when other list objects come: pass new
-        lists to change them, do not change the ones passed."""
+        ``forces`` (N·m) and turns at most ``max_speeds`` (rad/s, its no-load speed)."""
         vel = velocities if velocities is not None else [0.0] * len(indices)
-        if indices is not self._speeds_lists[0] or max_speeds is not self._speeds_lists[1]:
-            # the kick's ticks pass the same two lists every time (and never change them): their
-            # contents are read when other lists come
-            self._speeds_lists = (indices, max_speeds)
-            self._speeds_key = (tuple(indices), tuple(max_speeds))
-        key = self._speeds_key
-        if key != self._speeds_set:
+        if self._speeds_set is None or self._speeds_set != (indices, max_speeds):
             for i, q, dq, f, g, v in zip(
                 indices, targets, vel, forces, gains, max_speeds, strict=True
             ):
@@ -220,7 +209,7 @@ class Robot:
                     maxVelocity=v,
                     physicsClientId=self.client,
                 )
-            self._speeds_set = key
+            self._speeds_set = (list(indices), list(max_speeds))
             return
         # the motors keep the speed limit set above (the array call has no maxVelocity and
         # leaves it as it is); one call instead of twelve
@@ -232,14 +221,9 @@ class Robot:
             targetVelocities=vel,
             forces=forces,
             positionGains=gains,
-            velocityGains=self._unit_gains(len(indices)),
+            velocityGains=[1.0] * len(indices),
             physicsClientId=self.client,
         )
-
-    def _unit_gains(self, n: int) -> list[float]:
-        if len(self._ones) != n:
-            self._ones = [1.0] * n
-        return self._ones
 
     def forget_motor_settings(self) -> None:
         """The next :meth:`command` sets every motor's speed limit again."""
