@@ -54,6 +54,22 @@ class CalibrationFit:
     residual_sd_ln_d: float = float("nan")
     mean_t_s: float = float("nan")
     sxx_t: float = float("nan")
+    bootstrap_ab: tuple[tuple[float, float], ...] = field(default=(), repr=False)
+    """(a, b) of each bootstrap refit, for a law fitted to the commands (:func:`fit_to_commands`):
+    its intervals and band come from them; empty for a least-squares fit."""
+    command_range_m: tuple[float, float] | None = None
+    """The commands a law fitted to the commands was fitted over; None for least squares."""
+
+    @property
+    def method(self) -> str:
+        if self.command_range_m is None:
+            return "OLS of ln(d_mm) on t, inverted (a = 1/slope, b = -intercept/slope)"
+        lo, hi = self.command_range_m
+        return (
+            f"fitted to the commands: least mean |ln(achieved / commanded)| over {lo:g}-{hi:g} m "
+            "(evenly in ln d), achieved read off the per-time means; percentile bootstrap "
+            "intervals (kicks resampled within each time)"
+        )
 
     def time_for(self, distance_m):
         """Interpolation time (s) the fit gives for a distance (m); not clamped."""
@@ -67,6 +83,8 @@ class CalibrationFit:
         """The fit as plain JSON-able numbers (no residuals)."""
         d = asdict(self)
         d.pop("residuals_s")
+        d.pop("bootstrap_ab")
+        d["method"] = self.method
         d["ci_a"] = list(self.ci_a)
         d["ci_b"] = list(self.ci_b)
         return d
@@ -153,6 +171,12 @@ def mean_band(fit: CalibrationFit, distance_m) -> tuple[np.ndarray, np.ndarray]:
 
     x = np.log(np.asarray(distance_m, dtype=float) * 1000.0)
     t0 = fit.a * x + fit.b
+    if fit.bootstrap_ab:  # a law fitted to the commands: percentiles of the refits' times
+        ab = np.asarray(fit.bootstrap_ab, dtype=float)
+        ts = ab[:, :1] * x[None, :] + ab[:, 1:]
+        tail = 50.0 * (1.0 - fit.confidence)
+        lo, hi = np.percentile(ts, [tail, 100.0 - tail], axis=0)
+        return lo, hi
     q = float(stats.t.ppf(0.5 + fit.confidence / 2.0, fit.n - 2))
     half_ln = q * fit.residual_sd_ln_d * np.sqrt(1.0 / fit.n + (t0 - fit.mean_t_s) ** 2 / fit.sxx_t)
     half = np.abs(fit.a) * half_ln
@@ -165,11 +189,14 @@ class NodeFit:
     """The law of one leg at one heading, fitted on per-time means.
 
     Kicks at the same interpolation time share that time's deviation from the law (the
-    physics' response is not exactly log-linear), so the fit is ordinary least squares of the
-    per-time mean ``ln d`` on ``t`` (``fit``: its intervals use the scatter of those means, with
+    physics' response is not exactly log-linear). ``regression`` is ordinary least squares of
+    the per-time mean ``ln d`` on ``t`` (its intervals use the scatter of those means, with
     ``n_times - 2`` degrees of freedom), and ``lack_of_fit_F``/``_p`` test the log-linear form
-    against the replicates (pure error: kicks at one time). Times shorter than ``t_fastest_s``
-    give the kick at ``t_fastest_s`` and are counted there."""
+    against the replicates (pure error: kicks at one time). ``fit`` is the law the engine uses:
+    fitted to the commands (:func:`fit_to_commands`, ``command_range_m``), or the regression
+    when the node was fitted without a command range. ``command_error`` and
+    ``regression_command_error``: :func:`command_error` of each (NaN without a range). Times
+    shorter than ``t_fastest_s`` give the kick at ``t_fastest_s`` and are counted there."""
 
     leg: str
     heading_outside_deg: float
@@ -180,12 +207,17 @@ class NodeFit:
     lack_of_fit_F: float
     lack_of_fit_p: float
     pure_error_sd_ln_d: float
+    regression: CalibrationFit | None = None
+    command_error: float = float("nan")
+    regression_command_error: float = float("nan")
 
     def document(self) -> dict:
         f = self.fit
+        reg = self.regression or f
         return {
             "leg": self.leg,
             "heading_outside_deg": float(self.heading_outside_deg),
+            "method": f.method,
             "a": f.a,
             "b": f.b,
             "t_fastest_s": float(self.t_fastest_s),
@@ -202,6 +234,11 @@ class NodeFit:
             "lack_of_fit_p": _finite_or_none(self.lack_of_fit_p),
             "pure_error_sd_ln_d": _finite_or_none(self.pure_error_sd_ln_d),
             "residual_sd_of_means_ln_d": _finite_or_none(f.residual_sd_ln_d),
+            "command_range_m": list(f.command_range_m) if f.command_range_m else None,
+            "command_mean_abs_ln_error": _finite_or_none(self.command_error),
+            "ols_a": reg.a,
+            "ols_b": reg.b,
+            "ols_command_mean_abs_ln_error": _finite_or_none(self.regression_command_error),
         }
 
 
@@ -246,6 +283,138 @@ def fit_on_time_means(
         F = p = float("nan")
     pe_sd = float(np.sqrt(ss_pe / df_pe)) if df_pe > 0 else float("nan")
     return fit, int(times.size), float(F), p, pe_sd
+
+
+COMMAND_RANGE_M = (0.5, 3.5)
+"""The distances a forward kick is commanded (the paper's 0.5-3.5 m): its law is fitted to them
+(:func:`fit_to_commands`)."""
+
+COMMAND_POINTS = 61
+"""Commands the fit to the commands averages over, spaced evenly in ln distance over the range."""
+
+LAW_BOOTSTRAP_RESAMPLES = 200
+"""Bootstrap refits behind the intervals of a law fitted to the commands."""
+
+
+def _response(interpolation_time_s, distance_m, t_fastest_s: float):
+    """(times, per-time mean ln d_mm, per-time ln d_mm arrays) of kicks, the times shorter than
+    ``t_fastest_s`` counted there (as :func:`fit_on_time_means` counts them)."""
+    t = np.maximum(np.asarray(interpolation_time_s, float).ravel(), t_fastest_s)
+    d = np.asarray(distance_m, float).ravel()
+    if t.shape != d.shape:
+        raise ValueError(f"{t.size} times but {d.size} distances")
+    if np.any(d <= 0) or not np.all(np.isfinite(d)) or not np.all(np.isfinite(t)):
+        raise ValueError("times and distances must be finite and distances positive")
+    y = np.log(d * 1000.0)
+    keys = np.round(t, 9)
+    times = np.unique(keys)
+    groups = [y[keys == k] for k in times]
+    return times, np.array([g.mean() for g in groups]), groups
+
+
+def _command_targets(command_range_m) -> np.ndarray:
+    lo, hi = (float(v) for v in command_range_m)
+    if not 0 < lo < hi:
+        raise ValueError(f"command range must be 0 < lo < hi, got {command_range_m}")
+    return np.log(np.geomspace(lo, hi, COMMAND_POINTS) * 1000.0)
+
+
+def command_error(a: float, b: float, times, mean_ln_d, command_range_m=COMMAND_RANGE_M) -> float:
+    """The mean |ln(achieved / commanded)| of a law ``t = a ln d + b`` over commands spread
+    evenly in ln distance over ``command_range_m``, the achieved distance read off the measured
+    response (per-time means of ln d, linear between the swept times, the engine's clamping to
+    the swept range at its ends). For small errors it is the mean relative distance error."""
+    x = _command_targets(command_range_m)
+    times = np.asarray(times, float)
+    tc = np.clip(a * x + b, times[0], times[-1])
+    return float(np.mean(np.abs(np.interp(tc, times, np.asarray(mean_ln_d, float)) - x)))
+
+
+def _minimise_command_error(times, means, x, start, restarts: int = 1) -> tuple[float, float]:
+    from scipy.optimize import minimize
+
+    def loss(p):
+        tc = np.clip(p[0] * x + p[1], times[0], times[-1])
+        return float(np.mean(np.abs(np.interp(tc, times, means) - x)))
+
+    best = np.asarray(start, float)
+    for _ in range(1 + restarts):  # restarted: the loss is piecewise linear, a simplex can stall
+        r = minimize(
+            loss,
+            best,
+            method="Nelder-Mead",
+            options={"xatol": 1e-7, "fatol": 1e-10, "maxiter": 4000},
+        )
+        best = r.x
+    return float(best[0]), float(best[1])
+
+
+def fit_to_commands(
+    interpolation_time_s,
+    distance_m,
+    *,
+    t_fastest_s: float = 0.05,
+    command_range_m=COMMAND_RANGE_M,
+    confidence: float = 0.95,
+    resamples: int = LAW_BOOTSTRAP_RESAMPLES,
+    seed: int = 0,
+) -> CalibrationFit:
+    """The law ``t = a ln(d_mm) + b`` whose commands land nearest: (a, b) minimising
+    :func:`command_error` over ``command_range_m`` on the kicks' measured response, started from
+    the least-squares fit of the per-time means (:func:`fit_on_time_means`).
+
+    Why not least squares: the physics' response is not log-linear (distance grows about with the
+    square of the swing's speed, and the speed with 1/t), so the straight line through all swept
+    times errs in an S over the range, and where it errs is set by which times were swept, not by
+    where the kicks are commanded. This fit puts the unavoidable error where it costs the
+    commands least (in the mean relative error; the median of the verification follows it).
+
+    Intervals: percentile bootstrap (``resamples`` refits, kicks resampled within each time, the
+    times kept; generator seeded by ``seed``); ``se_a``/``se_b`` the refits' standard
+    deviations; ``r2``, the residuals and their standard deviations are those of the per-time
+    means about this law. Raises ValueError as :func:`fit_on_time_means` does, or when the fitted
+    law does not shorten the kick with the time (``a >= 0``)."""
+    times, means, groups = _response(interpolation_time_s, distance_m, t_fastest_s)
+    ols = fit_on_time_means(
+        interpolation_time_s, distance_m, t_fastest_s=t_fastest_s, confidence=confidence
+    )[0]
+    x = _command_targets(command_range_m)
+    a, b = _minimise_command_error(times, means, x, (ols.a, ols.b))
+    if not (np.isfinite(a) and np.isfinite(b)) or a >= 0:
+        raise ValueError(
+            f"the law fitted to the commands does not shorten the kick with the time "
+            f"(a = {a:.3g}); check the data"
+        )
+    rng = np.random.default_rng(seed)
+    draws = [rng.integers(0, g.size, size=(resamples, g.size)) for g in groups]
+    boot_means = np.stack([g[i].mean(axis=1) for g, i in zip(groups, draws, strict=True)], axis=1)
+    boot = np.array([_minimise_command_error(times, m, x, (a, b), 0) for m in boot_means])
+    tail = 50.0 * (1.0 - confidence)
+    ci_a = tuple(float(v) for v in np.percentile(boot[:, 0], [tail, 100.0 - tail]))
+    ci_b = tuple(float(v) for v in np.percentile(boot[:, 1], [tail, 100.0 - tail]))
+    n = int(times.size)
+    dof = n - 2
+    resid_y = means - (times - b) / a
+    resid_t = times - (a * means + b)
+    ss_tot = float(((means - means.mean()) ** 2).sum())
+    return CalibrationFit(
+        a=a,
+        b=b,
+        se_a=float(boot[:, 0].std(ddof=1)),
+        se_b=float(boot[:, 1].std(ddof=1)),
+        ci_a=(ci_a[0], ci_a[1]),
+        ci_b=(ci_b[0], ci_b[1]),
+        r2=1.0 - float(resid_y @ resid_y) / ss_tot if ss_tot > 0 else float("nan"),
+        n=n,
+        residual_sd_s=float(np.sqrt(float(resid_t @ resid_t) / dof)) if dof > 0 else math.nan,
+        confidence=float(confidence),
+        residuals_s=tuple(float(r) for r in resid_t),
+        residual_sd_ln_d=float(np.sqrt(float(resid_y @ resid_y) / dof)) if dof > 0 else math.nan,
+        mean_t_s=float(times.mean()),
+        sxx_t=float(((times - times.mean()) ** 2).sum()),
+        bootstrap_ab=tuple((float(p), float(q)) for p, q in boot),
+        command_range_m=(float(np.exp(x[0])) / 1000.0, float(np.exp(x[-1])) / 1000.0),
+    )
 
 
 PLATEAU_FRACTION = 0.95
@@ -309,15 +478,20 @@ def node_keys(kicks) -> tuple[np.ndarray, np.ndarray]:
     return legs, np.round(kicks["cmd_heading_deg"].to_numpy(float) * sign, 6) + 0.0
 
 
-def fit_nodes(kicks, *, confidence: float = 0.95) -> list[NodeFit]:
+def fit_nodes(
+    kicks, *, confidence: float = 0.95, command_range_m=COMMAND_RANGE_M, seed: int = 0
+) -> list[NodeFit]:
     """One :class:`NodeFit` per (leg, heading to its outside) in a table of kicks with columns
     ``leg``, ``cmd_heading_deg``, ``interpolation_time_s``, ``distance_m`` and optionally
     ``kick_motion_s`` (the kicks to use). Each node's fastest time is the shortest swing its
-    kicks took, or the end of the plateau the data show (:func:`plateau_end_s`)."""
+    kicks took, or the end of the plateau the data show (:func:`plateau_end_s`). Each law is
+    fitted to the commands over ``command_range_m`` (:func:`fit_to_commands`; its bootstrap
+    seeded from ``seed`` and the node's place in the order), or is the regression when
+    ``command_range_m`` is None."""
     legs, h_out = node_keys(kicks)
     t_all = effective_times(kicks)
     d_all = kicks["distance_m"].to_numpy(float)
-    out = []
+    out: list[NodeFit] = []
     for leg in ("left", "right"):
         for h in sorted(set(h_out[legs == leg])):
             sel = (legs == leg) & (h_out == h)
@@ -332,9 +506,37 @@ def fit_nodes(kicks, *, confidence: float = 0.95) -> list[NodeFit]:
                 fit, n_times, F, p, pe = fit_on_time_means(
                     t_all[sel], d_all[sel], t_fastest_s=t_fast, confidence=confidence
                 )
+                law, err, reg_err = fit, math.nan, math.nan
+                if command_range_m is not None:
+                    law = fit_to_commands(
+                        t_all[sel],
+                        d_all[sel],
+                        t_fastest_s=t_fast,
+                        command_range_m=command_range_m,
+                        confidence=confidence,
+                        seed=int(seed) * 1000 + len(out),
+                    )
+                    times, means, _ = _response(t_all[sel], d_all[sel], t_fast)
+                    err = command_error(law.a, law.b, times, means, command_range_m)
+                    reg_err = command_error(fit.a, fit.b, times, means, command_range_m)
             except ValueError as e:
                 raise ValueError(f"{leg} leg at {h:g} deg to its outside: {e}") from None
-            out.append(NodeFit(leg, float(h), t_fast, fit, int(sel.sum()), n_times, F, p, pe))
+            out.append(
+                NodeFit(
+                    leg,
+                    float(h),
+                    t_fast,
+                    law,
+                    int(sel.sum()),
+                    n_times,
+                    F,
+                    p,
+                    pe,
+                    regression=fit,
+                    command_error=err,
+                    regression_command_error=reg_err,
+                )
+            )
     return out
 
 
@@ -459,7 +661,7 @@ class SideNodeFit:
 def fit_side_nodes(kicks, *, confidence: float = 0.95) -> list[SideNodeFit]:
     """Per leg, the side kick's law (:func:`fit_nodes`) and heading bias, from kicks with the
     columns of :func:`fit_nodes` plus ``heading_error_deg`` (achieved minus commanded)."""
-    nodes = fit_nodes(kicks, confidence=confidence)
+    nodes = fit_nodes(kicks, confidence=confidence, command_range_m=None)
     legs = kicks["leg"].astype(str).to_numpy()
     err = kicks["heading_error_deg"].to_numpy(float)
     out = []

@@ -91,7 +91,7 @@ def calibration_figure(
         band_hi,
         color="tab:blue",
         alpha=0.2,
-        label=f"{fit.confidence:.0%} interval of the fitted mean",
+        label=f"{fit.confidence:.0%} interval of the law",
     )
     ax.plot(
         grid,
@@ -165,8 +165,8 @@ def calibration_figure(
         )
         caption = (
             f"{len(d)} kicks that moved the ball at {len(times)} interpolation times "
-            f"({k} per time). Band: {fit.confidence:.0%} confidence interval of the fitted "
-            f"mean time ({_fit_method(fit_on_means)}); diamonds: mean distance per time "
+            f"({k} per time). Band: {fit.confidence:.0%} confidence interval of the law's "
+            f"time ({_fit_method(fit_on_means, fit.command_range_m)}); diamonds: mean distance per time "
             f"with its 95% Student t interval."
         )
         fig.kicksim_caption = caption  # type: ignore[attr-defined]  # read by the report
@@ -178,7 +178,17 @@ def calibration_figure(
     return fig
 
 
-def _fit_method(fit_on_means: bool) -> str:
+def _node_fit_method(nodes: list[NodeFit]) -> str:
+    return _fit_method(True, nodes[0].fit.command_range_m if nodes else None)
+
+
+def _fit_method(fit_on_means: bool, command_range_m=None) -> str:
+    if command_range_m is not None:
+        lo, hi = command_range_m
+        return (
+            f"least mean relative error of the commands {lo:g}-{hi:g} m read off the per-time "
+            "means, percentile bootstrap band; kicks the joints slowed count at the fastest time"
+        )
     return (
         "least squares of the per-time mean ln d on t; kicks the joints slowed count at the "
         "fastest time"
@@ -255,7 +265,7 @@ def node_calibration_figure(nodes: list[NodeFit], kicks, *, title: str = "", n_e
         f"{per} kicks per panel that moved the ball"
         + (f" ({n_excluded} did not, left out)" if n_excluded else "")
         + f"; each panel's law t = a ln(d) + b as stored in the calibration file, fitted by "
-        f"{_fit_method(True)}. Band: 95% confidence interval of the fitted mean time; diamonds: "
+        f"{_node_fit_method(nodes)}. Band: 95% interval of the law's time; diamonds: "
         f"mean distance per time with its 95% Student t interval; dashed: the paper's law; "
         f"dotted: the node's fastest swing, whose distance is the law's reach (longer commands "
         f"get the fastest kick)."

@@ -78,7 +78,7 @@ def calibration_document(
             "n": fit.n,
             "residual_sd_s": fit.residual_sd_s,
             "residual_sd_ln_d": fit.residual_sd_ln_d,
-            "method": "OLS of ln(d_mm) on t, inverted (a = 1/slope, b = -intercept/slope)",
+            "method": fit.method,
             "n_excluded": int(n_excluded),
         },
         "provenance": prov,

@@ -140,6 +140,7 @@ def _fit_json(fit, **extra) -> dict:
             "n",
             "confidence",
             "residual_sd_s",
+            "method",
         )
     }
     out.update(extra)
@@ -156,6 +157,7 @@ def _print_fit(fit, label: str) -> None:
         f"  b = {fit.b:.4f} ± {fit.se_b:.4f} (SE)   {c}% interval [{fit.ci_b[0]:.4f}, {fit.ci_b[1]:.4f}]"
     )
     print(f"  R² = {fit.r2:.4f}   n = {fit.n}   residual sd = {fit.residual_sd_s:.4f} s")
+    print(f"  method: {fit.method}")
     ts = [0.05, 0.1, 0.2, 0.3, 0.4, 0.5]
     print(
         "  inverse, distance for a time: "
@@ -165,14 +167,29 @@ def _print_fit(fit, label: str) -> None:
 
 def _print_nodes(nodes) -> None:
     """The per-leg, per-heading laws with their intervals and lack-of-fit tests."""
+    f0 = nodes[0].fit
+    if f0.command_range_m is None:
+        how = (
+            f"least squares on per-time means; {f0.confidence:.0%} intervals from the scatter "
+            "of those means"
+        )
+    else:
+        lo, hi = f0.command_range_m
+        how = (
+            f"fitted to the commands {lo:g}-{hi:g} m on per-time means; {f0.confidence:.0%} "
+            f"percentile bootstrap intervals, {len(f0.bootstrap_ab)} refits; error: mean "
+            "|ln(achieved / commanded)| over those commands read off the response, of this "
+            "law and of least squares"
+        )
     print(
-        f"laws per leg and heading (fitted on per-time means; {nodes[0].fit.confidence:.0%} "
-        f"intervals from the scatter of those means; lack of fit: F test against the kicks "
-        f"at each time):"
+        f"laws per leg and heading ({how}; lack of fit of the log-linear form: F test "
+        "against the kicks at each time):"
     )
+    errs = f0.command_range_m is not None
     print(
         f"  {'leg':<5} {'outside':>7}  {'a':>16}  {'b':>15}  {'fastest s':>9}  {'reach m':>7}  "
         f"{'times':>5}  {'kicks':>5}  {'lack-of-fit p':>13}"
+        + (f"  {'error':>5}  {'(OLS)':>5}" if errs else "")
     )
     for n in nodes:
         f = n.fit
@@ -181,6 +198,7 @@ def _print_nodes(nodes) -> None:
             f"  {f.b:6.3f} [{f.ci_b[0]:.2f},{f.ci_b[1]:.2f}]  {n.t_fastest_s:9.3f}  "
             f"{f.distance_for(n.t_fastest_s):7.2f}  {n.n_times:5d}  {n.n_kicks:5d}  "
             f"{n.lack_of_fit_p:13.3g}"
+            + (f"  {n.command_error:5.1%}  {n.regression_command_error:5.1%}" if errs else "")
         )
 
 
@@ -428,7 +446,7 @@ def _fit_kicks(
         effective_times,
         fit_kick_law,
         fit_nodes,
-        fit_on_time_means,
+        fit_to_commands,
         fitted_times,
         response_smoothness,
     )
@@ -458,20 +476,22 @@ def _fit_kicks(
             f"carpet; cannot fit" + (f" (kicks in {kicks_csv})" if kicks_csv else "")
         )
     nodes = []
+    boot_seed = int(details.get("seed") or 0)  # the bootstrap of the laws' intervals
     try:
         if "leg" in used and "cmd_heading_deg" in used:
-            nodes = fit_nodes(used, confidence=args.confidence)
+            nodes = fit_nodes(used, confidence=args.confidence, seed=boot_seed)
         straight = used
         if "cmd_heading_deg" in used and (used["cmd_heading_deg"].abs() < 1e-9).sum() >= MIN_POINTS:
             straight = used[used["cmd_heading_deg"].abs() < 1e-9]
         t_fast = min((n.t_fastest_s for n in nodes if n.heading_outside_deg == 0.0), default=0.05)
         fit = (
-            fit_on_time_means(
+            fit_to_commands(
                 effective_times(straight),
                 straight["distance_m"],
                 t_fastest_s=t_fast,
                 confidence=args.confidence,
-            )[0]
+                seed=boot_seed * 1000 + 999,
+            )
             if nodes
             else fit_kick_law(
                 used["interpolation_time_s"], used["distance_m"], confidence=args.confidence

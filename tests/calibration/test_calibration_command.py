@@ -307,18 +307,17 @@ def test_a_non_finite_physics_fit_is_refused_before_the_calibration_is_written(
 
     from kicksim.calibration import fit as fit_mod
 
-    real_means, real_nodes = fit_mod.fit_on_time_means, fit_mod.fit_nodes
+    real_law, real_nodes = fit_mod.fit_to_commands, fit_mod.fit_nodes
 
     def nan_default(*args, **kwargs):  # the default law only (fit_nodes below uses the real one)
-        out = real_means(*args, **kwargs)
-        return (dataclasses.replace(out[0], a=float("nan")), *out[1:])
+        return dataclasses.replace(real_law(*args, **kwargs), a=float("nan"))
 
     def nodes(*args, **kwargs):
-        monkeypatch.setattr(fit_mod, "fit_on_time_means", real_means)
+        monkeypatch.setattr(fit_mod, "fit_to_commands", real_law)
         try:
             got = real_nodes(*args, **kwargs)
         finally:
-            monkeypatch.setattr(fit_mod, "fit_on_time_means", nan_default)
+            monkeypatch.setattr(fit_mod, "fit_to_commands", nan_default)
         return got
 
     def nan_node(*args, **kwargs):
@@ -329,7 +328,7 @@ def test_a_non_finite_physics_fit_is_refused_before_the_calibration_is_written(
         ]
 
     if where == "default law":
-        monkeypatch.setattr(fit_mod, "fit_on_time_means", nan_default)
+        monkeypatch.setattr(fit_mod, "fit_to_commands", nan_default)
         monkeypatch.setattr(fit_mod, "fit_nodes", nodes)
     else:
         monkeypatch.setattr(fit_mod, "fit_nodes", nan_node)

@@ -205,3 +205,49 @@ def test_smoothness_finds_a_jump_and_a_rise():
     (b,) = response_smoothness(bumped, fit_nodes(bumped))
     assert b.n_jumps >= a.n_jumps + 1 and b.max_abs_z > 5 > a.max_abs_z
     assert b.n_rises == a.n_rises + 1  # 0.28 -> 0.30 s: the mean rises with the time
+
+
+def test_the_law_fitted_to_the_commands_recovers_an_exact_law_with_covering_intervals():
+    """Kicks that follow t = a ln d + b with 5 % scatter: the law fitted to the commands is that
+    law (within a few of its standard errors), and its bootstrap intervals cover a and b."""
+    from kicksim.calibration.fit import fit_to_commands
+
+    times = np.round(np.arange(0.18, 0.5001, 0.02), 3)
+    k = _law_kicks(times, a=-0.17, b=1.6, cv=0.05, kicks=4, seed=11)
+    f = fit_to_commands(k["interpolation_time_s"], k["distance_m"], t_fastest_s=0.18, seed=3)
+    assert f.command_range_m == pytest.approx((0.5, 3.5))
+    assert f.ci_a[0] <= -0.17 <= f.ci_a[1] and f.ci_b[0] <= 1.6 <= f.ci_b[1]
+    assert abs(f.a + 0.17) < 4 * f.se_a and f.se_a < 0.01
+    assert len(f.bootstrap_ab) == 200 and f.r2 > 0.99
+    again = fit_to_commands(k["interpolation_time_s"], k["distance_m"], t_fastest_s=0.18, seed=3)
+    assert (again.a, again.b, again.ci_a) == (f.a, f.b, f.ci_a)  # seeded: the same intervals
+
+
+def test_on_a_curved_response_the_law_fitted_to_the_commands_lands_them_nearer_than_ols():
+    """The physics' shape: distance about 1/t² (rolling distance with the square of a speed set
+    by the time). Least squares through the swept times errs in an S; the law fitted to the
+    commands has a smaller mean error over 0.5-3.5 m, read off the response, and a smaller
+    median error at the commands a verification would send."""
+    import pandas as pd
+
+    from kicksim.calibration.fit import command_error, fit_on_time_means, fit_to_commands
+
+    times = np.round(np.arange(0.18, 0.5001, 0.02), 3)
+    rng = np.random.default_rng(2)
+    t = np.repeat(times, 4)
+    d = 0.16 / t**2 * np.exp(rng.normal(0, 0.03, t.size))  # 4.9 m at 0.18 s, 0.64 m at 0.5 s
+    law = fit_to_commands(t, d, t_fastest_s=0.18, seed=1)
+    ols = fit_on_time_means(t, d, t_fastest_s=0.18)[0]
+    mean_ln = pd.Series(np.log(d * 1000)).groupby(t).mean()
+    e_law = command_error(law.a, law.b, mean_ln.index, mean_ln.to_numpy())
+    e_ols = command_error(ols.a, ols.b, mean_ln.index, mean_ln.to_numpy())
+    assert e_law < 0.95 * e_ols
+
+    def achieved(f, cmd):  # the noiseless response at the law's (clamped) time
+        return 0.16 / np.clip(f.time_for(cmd), 0.18, 0.5) ** 2
+
+    cmd = np.arange(0.5, 3.51, 0.5)
+    med = {
+        n: np.median(np.abs(achieved(f, cmd) / cmd - 1)) for n, f in (("law", law), ("ols", ols))
+    }
+    assert med["law"] < med["ols"]
