@@ -53,7 +53,7 @@ KICK_MODEL_SECTION = Section(
         ),
         "distance_sigma_rel": Param(
             "float",
-            0.165,
+            0.171,
             "parametric: std of ln(achieved / commanded distance) (default: the fitted competition-carpet model, ball on its spot, 1 cm Check Ball noise)",
             "",
             min=0.0,
