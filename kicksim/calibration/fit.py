@@ -325,17 +325,20 @@ def command_error(a: float, b: float, times, mean_ln_d, command_range_m=COMMAND_
     response (per-time means of ln d, linear between the swept times, the engine's clamping to
     the swept range at its ends). For small errors it is the mean relative distance error."""
     x = _command_targets(command_range_m)
-    times = np.asarray(times, float)
+    return _mean_abs_ln_error(a, b, np.asarray(times, float), np.asarray(mean_ln_d, float), x)
+
+
+def _mean_abs_ln_error(a: float, b: float, times, means, x) -> float:
+    """:func:`command_error` at the command targets ``x`` (ln mm)."""
     tc = np.clip(a * x + b, times[0], times[-1])
-    return float(np.mean(np.abs(np.interp(tc, times, np.asarray(mean_ln_d, float)) - x)))
+    return float(np.mean(np.abs(np.interp(tc, times, means) - x)))
 
 
 def _minimise_command_error(times, means, x, start, restarts: int = 1) -> tuple[float, float]:
     from scipy.optimize import minimize
 
     def loss(p):
-        tc = np.clip(p[0] * x + p[1], times[0], times[-1])
-        return float(np.mean(np.abs(np.interp(tc, times, means) - x)))
+        return _mean_abs_ln_error(p[0], p[1], times, means, x)
 
     best = np.asarray(start, float)
     for _ in range(1 + restarts):  # restarted: the loss is piecewise linear, a simplex can stall
