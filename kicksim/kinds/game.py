@@ -61,7 +61,7 @@ KICK_MODEL_SECTION = Section(
         ),
         "heading_sigma_deg": Param(
             "float",
-            5.58,
+            5.59,
             "parametric: heading error std (default: as distance_sigma_rel)",
             "deg",
             min=0.0,

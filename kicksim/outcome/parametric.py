@@ -9,7 +9,7 @@ it; without a ball position in the context the ball is on its spot.
 Defaults: the physics kicks of the fitted competition-carpet kick model with the ball on its
 nominal spot and 1 cm of Check Ball noise (``SurrogateKickModel.spread_at_spot(0.01)``; the
 suite's ``test_parametric_defaults_are_the_fitted_model_spread`` keeps them in step with the
-shipped model): heading RMS error 5.58 deg, distance std 0.171 in ln(achieved / commanded), no
+shipped model): heading RMS error 5.59 deg, distance std 0.171 in ln(achieved / commanded), no
 miss and no fall among its 150 kicks there, median kick time 2.05 s.
 """
 
@@ -37,7 +37,7 @@ class ParametricKickModel:
         self,
         *,
         distance_sigma_rel: float = 0.171,
-        heading_sigma_deg: float = 5.58,
+        heading_sigma_deg: float = 5.59,
         p_miss: float = 0.0,
         p_fall: float = 0.0,
         kick_duration_s: float = 2.05,
