@@ -361,6 +361,7 @@ def fit_to_commands(
     confidence: float = 0.95,
     resamples: int = LAW_BOOTSTRAP_RESAMPLES,
     seed: int = 0,
+    start: CalibrationFit | None = None,
 ) -> CalibrationFit:
     """The law ``t = a ln(d_mm) + b`` whose commands land nearest: (a, b) minimising
     :func:`command_error` over ``command_range_m`` on the kicks' measured response, started from
@@ -375,12 +376,16 @@ def fit_to_commands(
     Intervals: percentile bootstrap (``resamples`` refits, kicks resampled within each time, the
     times kept; generator seeded by ``seed``); ``se_a``/``se_b`` the refits' standard
     deviations; ``r2``, the residuals and their standard deviations are those of the per-time
-    means about this law. Raises ValueError as :func:`fit_on_time_means` does, or when the fitted
-    law does not shorten the kick with the time (``a >= 0``)."""
+    means about this law. ``start``: the least-squares fit of the same kicks when the caller has
+    it (else it is made here). Raises ValueError as :func:`fit_on_time_means` does, or when the
+    fitted law does not shorten the kick with the time (``a >= 0``)."""
     times, means, groups = _response(interpolation_time_s, distance_m, t_fastest_s)
-    ols = fit_on_time_means(
-        interpolation_time_s, distance_m, t_fastest_s=t_fastest_s, confidence=confidence
-    )[0]
+    ols = (
+        start
+        or fit_on_time_means(
+            interpolation_time_s, distance_m, t_fastest_s=t_fastest_s, confidence=confidence
+        )[0]
+    )
     x = _command_targets(command_range_m)
     a, b = _minimise_command_error(times, means, x, (ols.a, ols.b))
     if not (np.isfinite(a) and np.isfinite(b)) or a >= 0:
@@ -518,6 +523,7 @@ def fit_nodes(
                         command_range_m=command_range_m,
                         confidence=confidence,
                         seed=int(seed) * 1000 + len(out),
+                        start=fit,
                     )
                     times, means, _ = _response(t_all[sel], d_all[sel], t_fast)
                     err = command_error(law.a, law.b, times, means, command_range_m)
